@@ -1,0 +1,28 @@
+# The `clothloop` program: wires sim, render, perception and planner together.
+
+# The default scene's calibration is compiled in, like the scene itself.
+set(default_calibration ${PROJECT_SOURCE_DIR}/scenes/default.calibration.json)
+set(generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_custom_command(
+  OUTPUT ${generated}/default_calibration_json.h
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${default_calibration} -DOUTPUT=${generated}/default_calibration_json.h
+          -DNAME=kDefaultCalibrationJson -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  DEPENDS ${default_calibration} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  COMMENT "Embedding scenes/default.calibration.json")
+
+add_executable(clothloop
+  main.cpp
+  calibration_io.cpp
+  common_options.cpp
+  episode.cpp
+  flatten_commands.cpp
+  perceive_command.cpp
+  plots.cpp
+  render_command.cpp
+  report.cpp
+  sim_commands.cpp
+  ${generated}/default_calibration_json.h)
+target_include_directories(clothloop PRIVATE ${PROJECT_SOURCE_DIR} ${generated})
+target_link_libraries(clothloop PRIVATE
+  clothloop_planner clothloop_perception clothloop_render clothloop_sim clothloop_image_io clothloop_core
+  opencv_imgproc nlohmann_json::nlohmann_json CLI11::CLI11 spdlog::spdlog fmt::fmt)

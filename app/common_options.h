@@ -1,0 +1,28 @@
+// Options several subcommands share: the scene, the input state and its import options.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "app/commands.h"
+#include "clothloop/core/scene.h"
+#include "clothloop/sim/cloth_state.h"
+
+namespace clothloop::app {
+
+/// `--state S [--up x|y|z] [--scale S] [--place]` (DESIGN.md "File formats").
+struct StateOptions {
+  std::string path;
+  std::string up = "z";
+  double scale = 1.0;
+  bool place = false;
+};
+
+void add_scene_option(CLI::App* cmd, std::string& scene_path);
+void add_state_options(CLI::App* cmd, StateOptions& options, bool required);
+/// Loads the state with the scene's cloth mass and thickness for files that lack them.
+ClothState load_state_option(const StateOptions& options, const Scene& scene);
+/// Sets the spdlog level from --quiet / --verbose.
+void configure_logging(const GlobalOptions& global);
+
+}  // namespace clothloop::app

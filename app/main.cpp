@@ -1,0 +1,40 @@
+// clothloop: visually guided cloth flattening in simulation, headless.
+// Exit codes: 0 ok, 1 runtime failure, 2 bad input (the message names what and where).
+
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "app/commands.h"
+#include "clothloop/core/errors.h"
+
+int main(int argc, char** argv) {
+  using namespace clothloop;
+  CLI::App app{"clothloop: simulated robotic cloth flattening (Bullet cloth, OSMesa depth camera, "
+               "wrinkle perception, greedy flattening planner)"};
+  app.require_subcommand(1);
+  app::GlobalOptions global;
+  app.add_flag("-q,--quiet", global.quiet, "Print only errors");
+  app.add_flag("-v,--verbose", global.verbose, "Print debugging detail");
+  app.fallthrough();
+
+  app::add_sim_commands(app, global);
+  app::add_flatten_commands(app, global);
+  app::add_render_command(app, global);
+  app::add_perceive_command(app, global);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  } catch (const InputError& e) {
+    std::cerr << "clothloop: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "clothloop: failed: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

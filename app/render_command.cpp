@@ -1,0 +1,100 @@
+// `clothloop render`: one depth (and optionally colour, mask, point cloud) image of a saved
+// cloth state on the table, with the camera YAML beside the depth image (docs/rendering.md).
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <memory>
+
+#include "app/commands.h"
+#include "app/common_options.h"
+#include "app/scene_camera.h"
+#include "clothloop/core/camera.h"
+#include "clothloop/core/depth_image.h"
+#include "clothloop/core/errors.h"
+#include "clothloop/render/depth_output.h"
+#include "clothloop/render/renderer.h"
+#include "clothloop/render/sensor_noise.h"
+
+namespace clothloop::app {
+namespace {
+
+struct RenderOptions {
+  std::string scene_path;
+  StateOptions state;
+  std::string depth_path, rgb_path, mask_path, cloud_path, camera_path;
+  std::string noise;  // empty: camera.noise of the scene
+  std::uint64_t seed = 0;
+  bool has_seed = false;
+};
+
+bool is_depth_extension(const std::filesystem::path& path) {
+  const std::string ext = path.extension().string();
+  return ext == ".png" || ext == ".tif" || ext == ".tiff";
+}
+
+void run_render(const RenderOptions& o) {
+  const Scene scene = scene_or_default(o.scene_path);
+  if (!is_depth_extension(o.depth_path))
+    throw InputError("--depth " + o.depth_path + ": depth images are .png (16-bit mm) or .tif/.tiff (float32 m)");
+  for (const std::string* image : {&o.rgb_path, &o.mask_path})
+    if (!image->empty() && std::filesystem::path(*image).extension() != ".png")
+      throw InputError(*image + ": colour and mask images are written as .png");
+  const SensorNoise noise = o.noise.empty()
+                                ? parse_sensor_noise(scene.camera.noise, scene.source + ": camera.noise")
+                                : parse_sensor_noise(o.noise, "--noise");
+  // The camera: a file if given (e.g. the YAML of a real sensor), else the scene's camera
+  // `distance` above the table centre looking straight down.
+  const Camera camera = o.camera_path.empty() ? scene_camera(scene) : read_camera_yaml(o.camera_path);
+  const ClothState state = load_state_option(o.state, scene);
+
+  const auto start = std::chrono::steady_clock::now();
+  Renderer renderer(camera.width, camera.height);
+  const RenderResult view = renderer.render(visible_surface(state.mesh, scene), scene.table, camera);
+  const cv::Mat1f depth = apply_sensor_noise(view.depth, noise, o.has_seed ? o.seed : scene.sim.seed);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  write_depth_with_camera(o.depth_path, depth, camera);
+  spdlog::info("rendered {}x{} ({} noise, {} cloth pixels) in {:.1f} ms; wrote {} and {}", camera.width,
+               camera.height, to_string(noise), cv::countNonZero(view.cloth_mask), 1000 * wall, o.depth_path,
+               camera_yaml_beside(o.depth_path).string());
+  if (!o.rgb_path.empty()) {
+    write_image(o.rgb_path, view.rgb);
+    spdlog::info("wrote {}", o.rgb_path);
+  }
+  if (!o.mask_path.empty()) {
+    write_image(o.mask_path, view.cloth_mask);
+    spdlog::info("wrote {}", o.mask_path);
+  }
+  if (!o.cloud_path.empty()) {
+    const auto points = back_project(depth, camera);
+    write_point_cloud_ply(o.cloud_path, points);
+    spdlog::info("wrote {} ({} points)", o.cloud_path, points.size());
+  }
+}
+
+}  // namespace
+
+void add_render_command(CLI::App& app, const GlobalOptions& global) {
+  auto* cmd = app.add_subcommand("render", "Render the depth image (and colour, mask, point cloud) of a cloth state");
+  auto o = std::make_shared<RenderOptions>();
+  add_scene_option(cmd, o->scene_path);
+  add_state_options(cmd, o->state, true);
+  cmd->add_option("--depth", o->depth_path,
+                  "Output depth image: .png (16-bit mm, 0 = none) or .tif (float32 m); the camera YAML is "
+                  "written beside it with the extension .yaml")
+      ->required();
+  cmd->add_option("--rgb", o->rgb_path, "Output colour image (.png)");
+  cmd->add_option("--mask", o->mask_path, "Output cloth mask (.png, 255 = cloth)");
+  cmd->add_option("--cloud", o->cloud_path, "Output point cloud (.ply, world frame, metres)");
+  cmd->add_option("--noise", o->noise, "Sensor model: none or kinect (default: camera.noise of the scene)")
+      ->check(CLI::IsMember({"none", "kinect"}));
+  cmd->add_option("--camera", o->camera_path, "Camera YAML (default: the scene's camera looking down)");
+  cmd->add_option("--seed", o->seed, "Seed of the sensor noise (default: sim.seed of the scene)")
+      ->each([o](const std::string&) { o->has_seed = true; });
+  cmd->callback([o, &global] {
+    configure_logging(global);
+    run_render(*o);
+  });
+}
+
+}  // namespace clothloop::app

@@ -1,0 +1,69 @@
+// `clothloop crumple` and `clothloop simulate`: headless stepping of the cloth.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include "app/commands.h"
+#include "app/common_options.h"
+#include "clothloop/core/errors.h"
+#include "clothloop/sim/simulator.h"
+
+namespace clothloop::app {
+
+void add_sim_commands(CLI::App& app, const GlobalOptions& global) {
+  {
+    auto* cmd = app.add_subcommand("crumple", "Crumple the scene's flat cloth by grasp-and-drop and save the state");
+    auto scene_path = std::make_shared<std::string>();
+    auto out = std::make_shared<std::string>();
+    auto drops = std::make_shared<int>(-1);
+    auto seed = std::make_shared<std::uint64_t>(0);
+    auto has_seed = std::make_shared<bool>(false);
+    add_scene_option(cmd, *scene_path);
+    cmd->add_option("--drops", *drops, "Number of grasp-and-drops (default: crumple.drops of the scene)")
+        ->check(CLI::Range(0, 20));
+    cmd->add_option("--seed", *seed, "Random seed (default: sim.seed of the scene)")
+        ->each([has_seed](const std::string&) { *has_seed = true; });
+    cmd->add_option("--out", *out, "Output state (.ply)")->required();
+    cmd->callback([=, &global] {
+      configure_logging(global);
+      const Scene scene = scene_or_default(*scene_path);
+      const int k = *drops >= 0 ? *drops : scene.crumple.drops;
+      const std::uint64_t s = *has_seed ? *seed : scene.sim.seed;
+      const auto start = std::chrono::steady_clock::now();
+      auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+      for (const SettleResult& r : crumple(*sim, scene, k, s))
+        spdlog::debug("drop: {} after {:.2f} s (largest speed {:.4f} m/s)", r.settled ? "settled" : "not settled",
+                      r.duration_s, r.max_speed);
+      save_state(*out, sim->state());
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      spdlog::info("crumpled with {} drops (seed {}): {:.2f} s simulated in {:.2f} s; wrote {}", k, s,
+                   sim->time(), wall, *out);
+    });
+  }
+  {
+    auto* cmd = app.add_subcommand("simulate", "Step the cloth for a given simulated time and save the state");
+    auto scene_path = std::make_shared<std::string>();
+    auto out = std::make_shared<std::string>();
+    auto duration = std::make_shared<double>(0);
+    auto state = std::make_shared<StateOptions>();
+    add_scene_option(cmd, *scene_path);
+    add_state_options(cmd, *state, false);
+    cmd->add_option("--time", *duration, "Simulated time to step (s)")->required()->check(CLI::Range(0.0, 3600.0));
+    cmd->add_option("--out", *out, "Output state (.ply)")->required();
+    cmd->callback([=, &global] {
+      configure_logging(global);
+      const Scene scene = scene_or_default(*scene_path);
+      // Without a state: the scene's flat cloth 5 cm above the table.
+      const ClothState initial = state->path.empty() ? flat_cloth(scene, 0.05) : load_state_option(*state, scene);
+      const auto start = std::chrono::steady_clock::now();
+      auto sim = make_simulator(scene, initial);
+      run_for(*sim, *duration);
+      save_state(*out, sim->state());
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      spdlog::info("simulated {:.3f} s in {:.2f} s ({:.2f} ms/step); wrote {}", sim->time(), wall,
+                   1000 * wall / std::max(1.0, sim->time() / sim->timestep()), *out);
+    });
+  }
+}
+
+}  // namespace clothloop::app

@@ -1,0 +1,7 @@
+# Google Benchmark targets; docs/performance.md quotes their medians and the commands.
+foreach(module sim render perception)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}_bench.cpp)
+    add_executable(${module}_bench ${module}_bench.cpp)
+    target_link_libraries(${module}_bench PRIVATE clothloop_${module} benchmark::benchmark)
+  endif()
+endforeach()

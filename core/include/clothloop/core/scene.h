@@ -1,0 +1,112 @@
+// The scene: every parameter of an experiment, read from YAML (DESIGN.md "Scene").
+// Every field is optional; the defaults below are the embedded default scene
+// (scenes/default.yaml). Units are SI unless a name says otherwise.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace clothloop {
+
+/// The cloth: a rectangular grid of nodes in the table plane before it is dropped.
+struct ClothParams {
+  std::array<double, 2> size{0.5, 0.5};  ///< extent along x and y (m)
+  std::array<int, 2> resolution{40, 40}; ///< nodes along x and y (≥ 2)
+  double mass = 0.1;                     ///< total mass (kg)
+  double thickness = 0.002;              ///< contact thickness (m): rest height on the table, layer gap
+  double stretch = 1.0;                  ///< structural stiffness in (0, 1] (Bullet kLST)
+  double shear = 0.9;                    ///< shear-link stiffness in (0, 1]
+  double bend = 0.2;                     ///< bending-link stiffness in [0, 1]
+  double damping = 1.0;                  ///< velocity damping rate (1/s): v decays as exp(−damping·t)
+  double friction = 0.5;                 ///< cloth–cloth Coulomb μ (self-collision)
+  bool self_collision = true;
+};
+
+/// The table: a static box whose top face is the plane z = 0 (before tilting).
+struct TableParams {
+  std::array<double, 2> size{1.2, 1.2};  ///< top face extent (m)
+  double friction = 0.8;                 ///< cloth–table Coulomb μ
+  double tilt_deg = 0.0;                 ///< rotation about the world x axis (degrees)
+};
+
+/// Time stepping and solver options.
+struct SimParams {
+  std::string backend = "bullet";     ///< bullet | massspring
+  std::string contact = "coulomb";    ///< coulomb (clothloop's contact layer) | bullet (Bullet's own)
+  double timestep = 1.0 / 240.0;      ///< s
+  int solver_iterations = 20;         ///< Bullet position iterations per step
+  double settle_speed = 0.005;        ///< m/s: settled when every node is slower than this...
+  double settle_window = 0.1;         ///< ...for this long (s)
+  double settle_max_time = 3.0;       ///< s: give up settling after this
+  std::uint64_t seed = 1;
+};
+
+/// The single-arm gripper.
+struct GripperParams {
+  double radius = 0.02;        ///< m: nodes within this distance of the grasp point are held
+  double speed = 0.5;          ///< m/s: speed of kinematic (drag) motions
+  double force_duration = 0.5; ///< s: how long a `force` action pushes
+  double lift_height = 0.05;   ///< m: how high a `drag` action lifts
+};
+
+/// The virtual depth camera above the table centre.
+struct CameraParams {
+  double distance = 1.0;        ///< m above the table top
+  int width = 640;
+  int height = 480;
+  double fx = 525.0;
+  double fy = 525.0;
+  std::string noise = "none";   ///< none | kinect
+};
+
+/// Grasp-and-drop crumpling.
+struct CrumpleParams {
+  int drops = 3;                               ///< 1..20
+  std::array<double, 2> lift_height{0.2, 0.4}; ///< m, uniform range
+  double lateral = 0.1;                        ///< m: largest random horizontal move while lifted
+};
+
+/// The flattening planner.
+struct PlannerParams {
+  std::string method = "geometry";             ///< geometry | clustering | random | corner
+  std::string mode = "drag";                   ///< how a pull is executed: drag (kinematic) | force (paper)
+  double force_min = 0.5;                      ///< N
+  double force_max = 3.0;                      ///< N
+  /// Wrinkle score (mm of height × px of length) that earns force_max; lower scores scale
+  /// linearly from force_min (paper §3.4: the magnitude grows with the score).
+  double score_for_max = 2000.0;
+  double pull_min = 0.02;                      ///< m: drag distance at force_min
+  double pull_max = 0.12;                      ///< m: drag distance at force_max
+  int max_iterations = 40;
+  std::optional<double> halt_global_flatness;  ///< % normalised global flatness; none = off
+};
+
+struct Scene {
+  ClothParams cloth;
+  TableParams table;
+  SimParams sim;
+  GripperParams gripper;
+  CameraParams camera;
+  CrumpleParams crumple;
+  PlannerParams planner;
+  std::string source = "<default scene>";  ///< file the scene came from, for messages
+};
+
+/// Parses scene YAML. `source` names the file in error messages. Unknown keys, wrong types
+/// and out-of-range values throw InputError naming the file, line and key.
+Scene parse_scene(const std::string& yaml_text, const std::string& source);
+
+/// Reads a scene file (InputError if missing).
+Scene load_scene(const std::filesystem::path& path);
+
+/// The embedded default scene (scenes/default.yaml compiled in).
+Scene default_scene();
+const std::string& default_scene_yaml();
+
+/// load_scene(path) if `path` is non-empty, else default_scene().
+Scene scene_or_default(const std::filesystem::path& path);
+
+}  // namespace clothloop

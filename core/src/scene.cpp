@@ -1,0 +1,243 @@
+#include "clothloop/core/scene.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <set>
+
+#include "clothloop/core/errors.h"
+#include "clothloop/core/files.h"
+#include "default_scene_yaml.h"  // generated: kDefaultSceneYaml
+
+namespace clothloop {
+namespace {
+
+/// Reads one YAML mapping, remembering which keys were used so unknown ones are reported.
+class Section {
+ public:
+  Section(const std::string& source, const YAML::Node& node, std::string name)
+      : source_(source), node_(node), name_(std::move(name)) {
+    if (node_ && !node_.IsMap()) fail(node_, "must be a mapping");
+  }
+
+  template <typename T>
+  void read(const char* key, T& value) {
+    used_.insert(key);
+    if (!node_) return;
+    const YAML::Node child = node_[key];
+    if (!child || child.IsNull()) return;
+    try {
+      value = child.as<T>();
+    } catch (const YAML::Exception&) {
+      fail(child, std::string("'") + key + "' has the wrong type");
+    }
+  }
+
+  template <typename T>
+  void read(const char* key, std::optional<T>& value) {
+    used_.insert(key);
+    if (!node_) return;
+    const YAML::Node child = node_[key];
+    if (!child || child.IsNull()) {
+      value.reset();
+      return;
+    }
+    T v{};
+    read(key, v);
+    value = v;
+  }
+
+  void mark_known(const char* key) { used_.insert(key); }
+
+  /// Fails if `ok` is false, naming the key and its line.
+  void check(const char* key, bool ok, const std::string& rule) const {
+    if (ok) return;
+    const YAML::Node child = node_ ? node_[key] : YAML::Node();
+    fail(child ? child : node_, std::string("'") + key + "' " + rule);
+  }
+
+  void reject_unknown_keys() const {
+    if (!node_) return;
+    for (const auto& entry : node_) {
+      const std::string key = entry.first.as<std::string>();
+      if (!used_.count(key)) fail(entry.first, "unknown key '" + key + "'");
+    }
+  }
+
+  [[noreturn]] void fail(const YAML::Node& at, const std::string& what) const {
+    const int line = at ? at.Mark().line + 1 : 0;
+    throw InputError(source_ + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " +
+                     name_ + ": " + what);
+  }
+
+ private:
+  const std::string& source_;
+  YAML::Node node_;
+  std::string name_;
+  std::set<std::string> used_;
+};
+
+bool positive(double x) { return std::isfinite(x) && x > 0; }
+bool in_unit(double x) { return std::isfinite(x) && x >= 0 && x <= 1; }
+bool non_negative(double x) { return std::isfinite(x) && x >= 0; }
+
+void read_cloth(Section s, ClothParams& p) {
+  s.read("size", p.size);
+  s.read("resolution", p.resolution);
+  s.read("mass", p.mass);
+  s.read("thickness", p.thickness);
+  s.read("stretch", p.stretch);
+  s.read("shear", p.shear);
+  s.read("bend", p.bend);
+  s.read("damping", p.damping);
+  s.read("friction", p.friction);
+  s.read("self_collision", p.self_collision);
+  s.reject_unknown_keys();
+  s.check("size", positive(p.size[0]) && positive(p.size[1]), "must be two positive lengths (m)");
+  s.check("resolution", p.resolution[0] >= 2 && p.resolution[1] >= 2 && p.resolution[0] <= 400 &&
+                            p.resolution[1] <= 400, "must be two node counts in [2, 400]");
+  s.check("mass", positive(p.mass), "must be > 0 (kg)");
+  s.check("thickness", positive(p.thickness) && p.thickness <= 0.05, "must be in (0, 0.05] m");
+  s.check("stretch", positive(p.stretch) && p.stretch <= 1, "must be in (0, 1]");
+  s.check("shear", in_unit(p.shear), "must be in [0, 1]");
+  s.check("bend", in_unit(p.bend), "must be in [0, 1]");
+  s.check("damping", non_negative(p.damping) && p.damping <= 100, "must be in [0, 100] 1/s");
+  s.check("friction", non_negative(p.friction) && p.friction <= 10, "must be in [0, 10]");
+}
+
+void read_table(Section s, TableParams& p) {
+  s.read("size", p.size);
+  s.read("friction", p.friction);
+  s.read("tilt_deg", p.tilt_deg);
+  s.reject_unknown_keys();
+  s.check("size", positive(p.size[0]) && positive(p.size[1]), "must be two positive lengths (m)");
+  s.check("friction", non_negative(p.friction) && p.friction <= 10, "must be in [0, 10]");
+  s.check("tilt_deg", std::isfinite(p.tilt_deg) && std::abs(p.tilt_deg) <= 60, "must be in [-60, 60] degrees");
+}
+
+void read_sim(Section s, SimParams& p) {
+  s.read("backend", p.backend);
+  s.read("contact", p.contact);
+  s.read("timestep", p.timestep);
+  s.read("solver_iterations", p.solver_iterations);
+  s.read("settle_speed", p.settle_speed);
+  s.read("settle_window", p.settle_window);
+  s.read("settle_max_time", p.settle_max_time);
+  s.read("seed", p.seed);
+  s.reject_unknown_keys();
+  s.check("backend", p.backend == "bullet" || p.backend == "massspring", "must be bullet or massspring");
+  s.check("contact", p.contact == "coulomb" || p.contact == "bullet", "must be coulomb or bullet");
+  s.check("timestep", positive(p.timestep) && p.timestep <= 0.02, "must be in (0, 0.02] s");
+  s.check("solver_iterations", p.solver_iterations >= 1 && p.solver_iterations <= 200, "must be in [1, 200]");
+  s.check("settle_speed", positive(p.settle_speed), "must be > 0 (m/s)");
+  s.check("settle_window", non_negative(p.settle_window), "must be ≥ 0 (s)");
+  s.check("settle_max_time", non_negative(p.settle_max_time) && p.settle_max_time <= 600, "must be in [0, 600] s");
+}
+
+void read_gripper(Section s, GripperParams& p) {
+  s.read("radius", p.radius);
+  s.read("speed", p.speed);
+  s.read("force_duration", p.force_duration);
+  s.read("lift_height", p.lift_height);
+  s.reject_unknown_keys();
+  s.check("radius", positive(p.radius) && p.radius <= 0.5, "must be in (0, 0.5] m");
+  s.check("speed", positive(p.speed) && p.speed <= 10, "must be in (0, 10] m/s");
+  s.check("force_duration", positive(p.force_duration) && p.force_duration <= 10, "must be in (0, 10] s");
+  s.check("lift_height", non_negative(p.lift_height) && p.lift_height <= 1, "must be in [0, 1] m");
+}
+
+void read_camera(Section s, CameraParams& p) {
+  s.read("distance", p.distance);
+  s.read("width", p.width);
+  s.read("height", p.height);
+  s.read("fx", p.fx);
+  s.read("fy", p.fy);
+  s.read("noise", p.noise);
+  s.reject_unknown_keys();
+  s.check("distance", positive(p.distance) && p.distance <= 10, "must be in (0, 10] m");
+  s.check("width", p.width >= 16 && p.width <= 4096, "must be in [16, 4096] px");
+  s.check("height", p.height >= 16 && p.height <= 4096, "must be in [16, 4096] px");
+  s.check("fx", positive(p.fx), "must be > 0 px");
+  s.check("fy", positive(p.fy), "must be > 0 px");
+  s.check("noise", p.noise == "none" || p.noise == "kinect", "must be none or kinect");
+}
+
+void read_crumple(Section s, CrumpleParams& p) {
+  s.read("drops", p.drops);
+  s.read("lift_height", p.lift_height);
+  s.read("lateral", p.lateral);
+  s.reject_unknown_keys();
+  s.check("drops", p.drops >= 0 && p.drops <= 20, "must be in [0, 20]");
+  s.check("lift_height", positive(p.lift_height[0]) && p.lift_height[1] >= p.lift_height[0] &&
+                             p.lift_height[1] <= 2, "must be [low, high] with 0 < low ≤ high ≤ 2 m");
+  s.check("lateral", non_negative(p.lateral) && p.lateral <= 1, "must be in [0, 1] m");
+}
+
+void read_planner(Section s, PlannerParams& p) {
+  s.read("method", p.method);
+  s.read("mode", p.mode);
+  s.read("force_min", p.force_min);
+  s.read("force_max", p.force_max);
+  s.read("score_for_max", p.score_for_max);
+  s.read("pull_min", p.pull_min);
+  s.read("pull_max", p.pull_max);
+  s.read("max_iterations", p.max_iterations);
+  s.read("halt_global_flatness", p.halt_global_flatness);
+  s.reject_unknown_keys();
+  s.check("method", p.method == "geometry" || p.method == "clustering" || p.method == "random" ||
+                        p.method == "corner", "must be geometry, clustering, random or corner");
+  s.check("mode", p.mode == "drag" || p.mode == "force", "must be drag or force");
+  s.check("force_min", positive(p.force_min), "must be > 0 (N)");
+  s.check("score_for_max", positive(p.score_for_max), "must be > 0");
+  s.check("pull_min", positive(p.pull_min) && p.pull_min <= 1, "must be in (0, 1] m");
+  s.check("pull_max", std::isfinite(p.pull_max) && p.pull_max >= p.pull_min && p.pull_max <= 1,
+          "must be ≥ pull_min and ≤ 1 m");
+  s.check("force_max", std::isfinite(p.force_max) && p.force_max >= p.force_min && p.force_max <= 1000,
+          "must be ≥ force_min and ≤ 1000 N");
+  s.check("max_iterations", p.max_iterations >= 0 && p.max_iterations <= 10000, "must be in [0, 10000]");
+  s.check("halt_global_flatness", !p.halt_global_flatness ||
+              (*p.halt_global_flatness >= 0 && *p.halt_global_flatness <= 100), "must be in [0, 100] %");
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& yaml_text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(source + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML: " + e.msg);
+  }
+  Scene scene;
+  scene.source = source;
+  if (root.IsNull()) return scene;
+  Section top(source, root, "scene");
+  auto section = [&](const char* key) {
+    top.mark_known(key);
+    return Section(source, root[key], key);
+  };
+  read_cloth(section("cloth"), scene.cloth);
+  read_table(section("table"), scene.table);
+  read_sim(section("sim"), scene.sim);
+  read_gripper(section("gripper"), scene.gripper);
+  read_camera(section("camera"), scene.camera);
+  read_crumple(section("crumple"), scene.crumple);
+  read_planner(section("planner"), scene.planner);
+  top.reject_unknown_keys();
+  return scene;
+}
+
+Scene load_scene(const std::filesystem::path& path) { return parse_scene(read_file(path), path.string()); }
+
+const std::string& default_scene_yaml() {
+  static const std::string text(kDefaultSceneYaml);
+  return text;
+}
+
+Scene default_scene() { return parse_scene(default_scene_yaml(), "<default scene>"); }
+
+Scene scene_or_default(const std::filesystem::path& path) {
+  return path.empty() ? default_scene() : load_scene(path);
+}
+
+}  // namespace clothloop

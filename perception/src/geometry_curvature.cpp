@@ -1,0 +1,237 @@
+// Steps 2 and 3 of the geometry-based analysis (paper §3.3.2; DESIGN.md steps 2–4):
+// Gaussian-derivative curvatures, shape index and types, and multi-scale ridges.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+
+#include "geometry_internal.h"
+
+namespace clothloop {
+
+const char* to_string(ShapeType type) {
+  switch (type) {
+    case ShapeType::none: return "none";
+    case ShapeType::flat: return "flat";
+    case ShapeType::cup: return "cup";
+    case ShapeType::trough: return "trough";
+    case ShapeType::rut: return "rut";
+    case ShapeType::saddle_rut: return "saddle_rut";
+    case ShapeType::saddle: return "saddle";
+    case ShapeType::saddle_ridge: return "saddle_ridge";
+    case ShapeType::ridge: return "ridge";
+    case ShapeType::dome: return "dome";
+    case ShapeType::cap: return "cap";
+  }
+  return "unknown";
+}
+
+bool is_convex(ShapeType type) {
+  return type == ShapeType::saddle_ridge || type == ShapeType::ridge || type == ShapeType::dome ||
+         type == ShapeType::cap;
+}
+
+double shape_index(double kappa_a, double kappa_b) {
+  const double sum = kappa_a + kappa_b, difference = kappa_a - kappa_b;
+  if (difference <= 0.0) return sum > 0 ? 1.0 : (sum < 0 ? -1.0 : 0.0);  // umbilic
+  return 2.0 / std::numbers::pi * std::atan(sum / difference);
+}
+
+ShapeType classify_shape(double kappa_a, double kappa_b, double flat_curvedness_per_mm) {
+  const double curvedness = std::sqrt(0.5 * (kappa_a * kappa_a + kappa_b * kappa_b));
+  if (!(curvedness >= flat_curvedness_per_mm)) return ShapeType::flat;
+  const double s = shape_index(kappa_a, kappa_b);
+  // Bin k ∈ 0 … 8 of width 1/4 centred on −1 + k/4; the end bins are half as wide.
+  const int bin = std::clamp(int(std::floor((s + 1.0) * 4.0 + 0.5)), 0, 8);
+  return ShapeType(int(ShapeType::cup) + bin);
+}
+
+}  // namespace clothloop
+
+namespace clothloop::geometry_detail {
+namespace {
+
+/// 1-D Gaussian kernels of radius r: smoothing (Σ = 1), first derivative (exact on linear
+/// functions) and second derivative (exact on quadratics), for cv::sepFilter2D (correlation).
+struct GaussianKernels {
+  cv::Mat1d smooth, first, second;
+};
+
+GaussianKernels gaussian_kernels(double sigma, int radius) {
+  const int size = 2 * radius + 1;
+  GaussianKernels k{cv::Mat1d(size, 1), cv::Mat1d(size, 1), cv::Mat1d(size, 1)};
+  double sum = 0, moment2 = 0;
+  std::vector<double> g(size);
+  for (int i = 0; i < size; ++i) {
+    const double x = i - radius;
+    g[i] = std::exp(-0.5 * x * x / (sigma * sigma));
+    sum += g[i];
+    moment2 += x * x * g[i];
+  }
+  const double mean_x2 = moment2 / sum;
+  double first_norm = 0, second_norm = 0;
+  for (int i = 0; i < size; ++i) {
+    const double x = i - radius;
+    first_norm += x * x * g[i];
+    second_norm += (x * x - mean_x2) * g[i] * x * x / 2.0;
+  }
+  for (int i = 0; i < size; ++i) {
+    const double x = i - radius;
+    k.smooth(i) = g[i] / sum;
+    k.first(i) = x * g[i] / first_norm;
+    k.second(i) = (x * x - mean_x2) * g[i] / second_norm;
+  }
+  return k;
+}
+
+float bilinear(const cv::Mat1f& image, double u, double v) {
+  u = std::clamp(u, 0.0, double(image.cols - 1));
+  v = std::clamp(v, 0.0, double(image.rows - 1));
+  const int u0 = std::min(int(u), image.cols - 2 < 0 ? 0 : image.cols - 2);
+  const int v0 = std::min(int(v), image.rows - 2 < 0 ? 0 : image.rows - 2);
+  const int u1 = std::min(u0 + 1, image.cols - 1), v1 = std::min(v0 + 1, image.rows - 1);
+  const double a = u - u0, b = v - v0;
+  return float((1 - a) * (1 - b) * image(v0, u0) + a * (1 - b) * image(v0, u1) +
+               (1 - a) * b * image(v1, u0) + a * b * image(v1, u1));
+}
+
+}  // namespace
+
+void gaussian_derivatives(const cv::Mat1f& surface_mm, double sigma_px, int radius_px,
+                          double mm_per_px, Derivatives& d) {
+  const GaussianKernels k = gaussian_kernels(sigma_px, radius_px);
+  // Float kernels with the metric scale folded in: one pass per derivative, no conversions.
+  const auto filter = [&](const cv::Mat1d& kx, const cv::Mat1d& ky, double scale, cv::Mat1f& out) {
+    cv::Mat1f kx_f, ky_f;
+    kx.convertTo(kx_f, CV_32F, scale);
+    ky.convertTo(ky_f, CV_32F);
+    cv::sepFilter2D(surface_mm, out, CV_32F, kx_f, ky_f, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  };
+  const double s1 = 1.0 / mm_per_px, s2 = s1 * s1;
+  filter(k.first, k.smooth, s1, d.hx);
+  filter(k.smooth, k.first, s1, d.hy);
+  filter(k.second, k.smooth, s2, d.hxx);
+  filter(k.smooth, k.second, s2, d.hyy);
+  filter(k.first, k.first, s2, d.hxy);
+}
+
+void principal_curvatures(const Derivatives& d, const cv::Mat1b& mask, Curvatures& c) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  c.kappa_a.create(mask.size());
+  c.kappa_b.create(mask.size());
+  c.direction_a.create(mask.size());
+  for (int v = 0; v < mask.rows; ++v)
+    for (int u = 0; u < mask.cols; ++u) {
+      if (!mask(v, u)) {
+        c.kappa_a(v, u) = c.kappa_b(v, u) = nan;
+        c.direction_a(v, u) = cv::Vec2f(0, 0);
+        continue;
+      }
+      const double hx = d.hx(v, u), hy = d.hy(v, u);
+      const double g = 1.0 + hx * hx + hy * hy;
+      // Shape operator W = I⁻¹ II of the Monge patch, with the second fundamental form taken
+      // for the downward normal so that a raised crest (h_xx < 0) has positive curvature.
+      const double e = -d.hxx(v, u) / std::sqrt(g), f = -d.hxy(v, u) / std::sqrt(g),
+                   gg = -d.hyy(v, u) / std::sqrt(g);
+      const double E = 1 + hx * hx, F = hx * hy, G = 1 + hy * hy;
+      const double inv = 1.0 / (E * G - F * F);  // = 1/g
+      const double w00 = (G * e - F * f) * inv, w01 = (G * f - F * gg) * inv;
+      const double w10 = (E * f - F * e) * inv, w11 = (E * gg - F * f) * inv;
+      const double mean = 0.5 * (w00 + w11);                // H (crest positive)
+      const double gauss = w00 * w11 - w01 * w10;           // K
+      const double root = std::sqrt(std::max(mean * mean - gauss, 0.0));
+      const double ka = mean + root, kb = mean - root;
+      c.kappa_a(v, u) = float(ka);
+      c.kappa_b(v, u) = float(kb);
+      // Eigenvector of W for κa: a row of (W − κa·1) is orthogonal to it.
+      double du = w01, dv = ka - w00;
+      const double du2 = ka - w11, dv2 = w10;
+      if (du2 * du2 + dv2 * dv2 > du * du + dv * dv) du = du2, dv = dv2;
+      const double norm = std::sqrt(du * du + dv * dv);
+      if (norm > 1e-12) c.direction_a(v, u) = cv::Vec2f(float(du / norm), float(dv / norm));
+      else c.direction_a(v, u) = cv::Vec2f(1, 0);  // umbilic: every direction is principal
+    }
+}
+
+cv::Mat1b detect_ridges(const cv::Mat1f& surface_everywhere_mm, const cv::Mat1b& mask,
+                        double mm_per_px, const GeometryParams& params) {
+  thread_local cv::Mat1f base;
+  const int base_radius = std::max(1, int(std::ceil(3.0 * params.pyramid_sigma0_px)));
+  if (params.pyramid_sigma0_px > 0)
+    cv::GaussianBlur(surface_everywhere_mm, base, cv::Size(2 * base_radius + 1, 2 * base_radius + 1),
+                     params.pyramid_sigma0_px, params.pyramid_sigma0_px, cv::BORDER_REPLICATE);
+  else
+    surface_everywhere_mm.copyTo(base);
+  cv::Mat1b ridges(mask.size(), uchar(0));
+  const int radius0 = params.derivative_kernel_px / 2;
+  // Scratch buffers shared by the levels and kept per thread between calls: fresh multi-MB
+  // allocations each call cost more in page faults than the filtering itself.
+  thread_local Derivatives derivatives;
+  thread_local Curvatures c;
+  for (int level = 0; level < params.pyramid_levels; ++level) {
+    // Level i of the pyramid, realised at full resolution: the derivative scale grows by the
+    // ratio per level (the same scales as subsampling by 1.5, without losing ridge position).
+    const double scale = std::pow(params.pyramid_ratio, level);
+    const double sigma = params.derivative_sigma_px * scale;
+    const int radius = std::max(radius0, int(std::ceil(radius0 * scale - 1e-9)));
+    const double threshold = params.ridge_threshold_per_mm[level];
+    gaussian_derivatives(base, sigma, radius, mm_per_px, derivatives);
+    principal_curvatures(derivatives, mask, c);
+    for (int v = 0; v < mask.rows; ++v)
+      for (int u = 0; u < mask.cols; ++u) {
+        if (!mask(v, u)) continue;
+        const float k = c.kappa_a(v, u);
+        if (!(k > threshold)) continue;
+        // A ridge point: κa is a local maximum across the ridge, i.e. along its own direction.
+        const cv::Vec2f dir = c.direction_a(v, u);
+        const double ahead = bilinear(c.kappa_a, u + dir[0], v + dir[1]);
+        const double behind = bilinear(c.kappa_a, u - dir[0], v - dir[1]);
+        if (!(k >= ahead && k >= behind)) continue;  // NaN neighbours (off cloth) never pass
+        ridges(v, u) = 255;
+      }
+  }
+  return ridges;
+}
+
+void thin(cv::Mat1b& mask) {
+  // Zhang & Suen (1984): alternate two sub-iterations removing boundary pixels that are not
+  // needed for connectivity, until nothing changes. Only the foreground pixels are visited.
+  cv::Mat1b image;
+  cv::copyMakeBorder(mask, image, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+  std::vector<cv::Point> foreground, removal;
+  for (int y = 1; y < image.rows - 1; ++y)
+    for (int x = 1; x < image.cols - 1; ++x)
+      if (image(y, x)) foreground.emplace_back(x, y);
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    for (int pass = 0; pass < 2; ++pass) {
+      removal.clear();
+      for (const cv::Point& q : foreground) {
+        const int x = q.x, y = q.y;
+        if (!image(y, x)) continue;
+        // Neighbours P2 … P9 clockwise from north.
+        const int p[8] = {image(y - 1, x) > 0,     image(y - 1, x + 1) > 0,
+                          image(y, x + 1) > 0,     image(y + 1, x + 1) > 0,
+                          image(y + 1, x) > 0,     image(y + 1, x - 1) > 0,
+                          image(y, x - 1) > 0,     image(y - 1, x - 1) > 0};
+        int count = 0, transitions = 0;
+        for (int i = 0; i < 8; ++i) {
+          count += p[i];
+          transitions += (!p[i] && p[(i + 1) % 8]);
+        }
+        if (count < 2 || count > 6 || transitions != 1) continue;
+        const bool keep = pass == 0 ? (p[0] && p[2] && p[4]) || (p[2] && p[4] && p[6])
+                                    : (p[0] && p[2] && p[6]) || (p[0] && p[4] && p[6]);
+        if (!keep) removal.push_back(q);
+      }
+      for (const cv::Point& q : removal) image(q.y, q.x) = 0;
+      changed = changed || !removal.empty();
+    }
+    std::erase_if(foreground, [&](const cv::Point& q) { return !image(q.y, q.x); });
+  }
+  image(cv::Rect(1, 1, mask.cols, mask.rows)).copyTo(mask);
+}
+
+}  // namespace clothloop::geometry_detail

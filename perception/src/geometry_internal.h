@@ -1,0 +1,67 @@
+// Internals of the geometry-based wrinkle analysis (see clothloop/perception/geometry.h).
+// The stages are separate functions so each can be reasoned about (and timed) on its own.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "clothloop/perception/geometry.h"
+
+namespace clothloop::geometry_detail {
+
+/// Throws InputError when the map or the parameters cannot be analysed.
+void validate(const HeightMap& height, const GeometryParams& params);
+
+/// Pixels that are on the cloth and have a finite height.
+cv::Mat1b valid_pixels(const HeightMap& height);
+
+/// Step 1: B-spline surface fitted on `valid` pixels, defined on the whole image: off the
+/// valid pixels it is the fitted patches' smooth continuation where a fitted patch covers the
+/// pixel, else the nearest fitted value. This continuation only feeds the derivative filters
+/// near the cloth border (so the table never pulls the border down); callers mask it.
+cv::Mat1f fit_surface_everywhere(const cv::Mat1f& height_mm, const cv::Mat1b& valid,
+                                 const GeometryParams& params);
+
+/// Gaussian-derivative images of a surface (mm) with pixel spacing mm_per_px: first
+/// derivatives (dimensionless) and second derivatives (1/mm). x = u (right), y = v (down).
+struct Derivatives {
+  cv::Mat1f hx, hy, hxx, hxy, hyy;
+};
+/// Writes into `out`, reusing its buffers when they already have the right size.
+void gaussian_derivatives(const cv::Mat1f& surface_mm, double sigma_px, int radius_px,
+                          double mm_per_px, Derivatives& out);
+
+/// Principal curvatures of the Monge patch z = h(x, y), crest positive (κa ≥ κb), with the
+/// unit image-plane direction of κa. Computed where `mask` is set, NaN / (0, 0) elsewhere.
+struct Curvatures {
+  cv::Mat1f kappa_a, kappa_b;
+  cv::Mat2f direction_a;
+};
+/// Writes into `out`, reusing its buffers when they already have the right size.
+void principal_curvatures(const Derivatives& d, const cv::Mat1b& mask, Curvatures& out);
+
+/// Step 3: united multi-scale ridge pixels (before the convex test and thinning).
+cv::Mat1b detect_ridges(const cv::Mat1f& surface_everywhere_mm, const cv::Mat1b& mask,
+                        double mm_per_px, const GeometryParams& params);
+
+/// Zhang–Suen thinning of a 0/255 mask, in place: one-pixel-wide 8-connected curves.
+void thin(cv::Mat1b& mask);
+
+/// Step 4a: ordered 8-connected chains of ridge pixels, each grown from its end points until
+/// it stops growing; chains shorter than `min_length` pixels are dropped.
+std::vector<std::vector<cv::Point>> link_ridge_segments(const cv::Mat1b& ridges, int min_length);
+
+/// Step 4b: repeatedly joins the two closest chains (penalised end-point distance) that lie
+/// in the same convex region (`region_labels`, 0 = none) while that distance is below
+/// params.join_distance_px.
+std::vector<std::vector<cv::Point>> join_segments(std::vector<std::vector<cv::Point>> segments,
+                                                  const cv::Mat1i& region_labels,
+                                                  const GeometryParams& params);
+
+/// Steps 4c and 5: PCA frame, polynomial, endpoints, triplets, height, width and score of one
+/// chain of ridge pixels.
+Wrinkle describe_wrinkle(const std::vector<cv::Point>& chain, const GeometryResult& maps,
+                         const cv::Mat1f& surface_everywhere_mm, const cv::Mat1b& mask,
+                         double mm_per_px, const GeometryParams& params);
+
+}  // namespace clothloop::geometry_detail

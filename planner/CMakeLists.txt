@@ -1,0 +1,5 @@
+# clothloop_planner: the greedy flattening heuristic and baselines. No Bullet, no OpenGL:
+# it sees the height map and the wrinkles only.
+add_library(clothloop_planner src/planner.cpp)
+target_include_directories(clothloop_planner PUBLIC include)
+target_link_libraries(clothloop_planner PUBLIC clothloop_perception clothloop_core)

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs what clothloop needs (Debian 12 packages only; idempotent) and builds it in Release.
+# Usage: bash scripts/setup.sh [build-dir]      (default: build)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build_dir=${1:-build}
+
+packages=(cmake g++ make pkg-config
+          libbullet-dev libeigen3-dev libopencv-dev libosmesa6-dev libyaml-cpp-dev
+          nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
+          libgtest-dev googletest libbenchmark-dev gnuplot-nox)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "clothloop setup: installing ${missing[*]}"
+  if [ "$(id -u)" -ne 0 ]; then sudo=sudo; else sudo=; fi
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build "$build_dir" -j"$(nproc)"

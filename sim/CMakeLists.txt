@@ -1,0 +1,12 @@
+# clothloop_sim: the cloth on the table. Public headers know no Bullet; Bullet stays private.
+add_library(clothloop_sim
+  src/bullet_simulator.cpp
+  src/cloth_links.cpp
+  src/cloth_state.cpp
+  src/contact_layer.cpp
+  src/mesh_checks.cpp
+  src/simulation_checks.cpp
+  src/simulator.cpp
+  src/state_io.cpp)
+target_include_directories(clothloop_sim PUBLIC include PRIVATE src)
+target_link_libraries(clothloop_sim PUBLIC clothloop_core PRIVATE PkgConfig::BULLET)

@@ -1,0 +1,267 @@
+#include "bullet_simulator.h"
+
+#include <BulletSoftBody/btDefaultSoftBodySolver.h>
+#include <BulletSoftBody/btSoftBody.h>
+#include <BulletSoftBody/btSoftBodyRigidBodyCollisionConfiguration.h>
+#include <BulletSoftBody/btSoftRigidDynamicsWorld.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <string>
+
+#include "clothloop/core/errors.h"
+#include "cloth_links.h"
+#include "contact_layer.h"
+#include "simulation_checks.h"
+
+namespace clothloop::sim_detail {
+namespace {
+
+btVector3 to_bt(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+Eigen::Vector3d from_bt(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
+
+class BulletClothSimulator final : public ClothSimulator {
+ public:
+  BulletClothSimulator(const Scene& scene, const ClothState& initial);
+  ~BulletClothSimulator() override;
+
+  void step() override;
+  ClothState state() const override;
+  void set_positions_velocities(const std::vector<Eigen::Vector3d>& positions,
+                                const std::vector<Eigen::Vector3d>& velocities) override;
+  double time() const override { return time_; }
+  double timestep() const override { return dt_; }
+  double max_speed() const override;
+  void grasp(const std::vector<int>& nodes) override;
+  void move_grasped(const Eigen::Vector3d& displacement) override { held_displacement_ += displacement; }
+  void release() override;
+  void apply_force(const std::vector<int>& nodes, const Eigen::Vector3d& force) override;
+
+ private:
+  void build_world(const Scene& scene);
+  void build_cloth(const Scene& scene, const ClothState& initial);
+  void set_inverse_mass(int node, double inverse_mass);
+
+  double dt_, time_ = 0.0, damping_factor_;
+  ClothState topology_;  // faces, masses, rest spacing of the initial state
+  std::vector<Link> links_;
+  std::unique_ptr<ContactLayer> contact_;
+  std::vector<int> held_;
+  Eigen::Vector3d held_displacement_ = Eigen::Vector3d::Zero();
+  // scratch
+  std::vector<Eigen::Vector3d> x_, x_start_, v_;
+  std::vector<double> inverse_mass_;
+
+  std::unique_ptr<btSoftBodyRigidBodyCollisionConfiguration> collision_config_;
+  std::unique_ptr<btCollisionDispatcher> dispatcher_;
+  std::unique_ptr<btDbvtBroadphase> broadphase_;
+  std::unique_ptr<btSequentialImpulseConstraintSolver> solver_;
+  std::unique_ptr<btDefaultSoftBodySolver> soft_solver_;
+  std::unique_ptr<btSoftRigidDynamicsWorld> world_;
+  std::unique_ptr<btBoxShape> table_shape_;
+  std::unique_ptr<btRigidBody> table_;
+  std::unique_ptr<btSoftBody> cloth_;
+};
+
+BulletClothSimulator::BulletClothSimulator(const Scene& scene, const ClothState& initial)
+    : dt_(scene.sim.timestep),
+      // Bullet damps by v ← (1 − kDP)·Δx/dt each step; pick kDP so v decays as exp(−damping·t).
+      damping_factor_(std::exp(-scene.cloth.damping * scene.sim.timestep)),
+      topology_(initial) {
+  build_world(scene);
+  build_cloth(scene, initial);
+}
+
+BulletClothSimulator::~BulletClothSimulator() {
+  if (cloth_) world_->removeSoftBody(cloth_.get());
+  if (table_) world_->removeRigidBody(table_.get());
+}
+
+void BulletClothSimulator::build_world(const Scene& scene) {
+  collision_config_ = std::make_unique<btSoftBodyRigidBodyCollisionConfiguration>();
+  dispatcher_ = std::make_unique<btCollisionDispatcher>(collision_config_.get());
+  broadphase_ = std::make_unique<btDbvtBroadphase>();
+  solver_ = std::make_unique<btSequentialImpulseConstraintSolver>();
+  soft_solver_ = std::make_unique<btDefaultSoftBodySolver>();
+  world_ = std::make_unique<btSoftRigidDynamicsWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(),
+                                                      collision_config_.get(), soft_solver_.get());
+  const btVector3 gravity(0, 0, -9.81);
+  world_->setGravity(gravity);
+  btSoftBodyWorldInfo& info = world_->getWorldInfo();
+  info.m_gravity = gravity;
+  info.m_dispatcher = dispatcher_.get();
+  info.m_broadphase = broadphase_.get();
+  info.m_sparsesdf.Initialize();
+
+  // The table: a 5 cm thick static box whose top face is the plane z = 0 of the table frame.
+  constexpr double kTableThickness = 0.05;
+  table_shape_ = std::make_unique<btBoxShape>(
+      btVector3(scene.table.size[0] / 2, scene.table.size[1] / 2, kTableThickness / 2));
+  table_shape_->setMargin(0);
+  const double tilt = scene.table.tilt_deg * M_PI / 180.0;
+  btTransform pose;
+  pose.setBasis(btMatrix3x3(btQuaternion(btVector3(1, 0, 0), tilt)));
+  pose.setOrigin(pose.getBasis() * btVector3(0, 0, -kTableThickness / 2));
+  btRigidBody::btRigidBodyConstructionInfo info_table(0, nullptr, table_shape_.get());
+  info_table.m_startWorldTransform = pose;
+  table_ = std::make_unique<btRigidBody>(info_table);
+  table_->setFriction(scene.table.friction);
+  world_->addRigidBody(table_.get());
+}
+
+void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& initial) {
+  const size_t n = initial.size();
+  links_ = cloth_links(initial);
+  std::vector<btVector3> x(n);
+  std::vector<btScalar> mass(n);
+  for (size_t i = 0; i < n; ++i) {
+    x[i] = to_bt(initial.mesh.positions[i]);
+    mass[i] = initial.masses[i];
+  }
+  cloth_ = std::make_unique<btSoftBody>(&world_->getWorldInfo(), int(n), x.data(), mass.data());
+  btSoftBody::Material* structural = cloth_->m_materials[0];
+  structural->m_kLST = scene.cloth.stretch;
+  btSoftBody::Material* shear = cloth_->appendMaterial();
+  shear->m_kLST = scene.cloth.shear;
+  btSoftBody::Material* bending = cloth_->appendMaterial();
+  bending->m_kLST = scene.cloth.bend;
+  for (const Link& link : links_) {
+    btSoftBody::Material* material =
+        link.kind == LinkKind::kStructural ? structural : link.kind == LinkKind::kShear ? shear : bending;
+    if (material->m_kLST <= 0) continue;  // a zero stiffness means no such links
+    cloth_->appendLink(link.a, link.b, material, false);
+    btSoftBody::Link& added = cloth_->m_links[cloth_->m_links.size() - 1];
+    // Rest lengths come from the flat cloth, not from the (possibly crumpled) initial shape.
+    added.m_rl = link.rest_length;
+    added.m_c1 = link.rest_length * link.rest_length;
+  }
+  for (const auto& f : initial.mesh.faces) cloth_->appendFace(f[0], f[1], f[2]);
+  // Bullet would recompute every rest length from the current shape on its next step
+  // (updateConstants → resetLinkRestLengths); set the other constants here and clear the flag.
+  cloth_->updateLinkConstants();
+  cloth_->updateArea();
+  cloth_->m_bUpdateRtCst = false;
+
+  btSoftBody::Config& cfg = cloth_->m_cfg;
+  cfg.piterations = scene.sim.solver_iterations;
+  cfg.kDP = 1 - damping_factor_;
+  cfg.kKHR = 1.0;
+  cfg.kDF = 1.0;  // Bullet's friction = kDF × table friction (used with sim.contact: bullet)
+  const bool bullet_contact = scene.sim.contact == "bullet";
+  cfg.collisions = bullet_contact ? btSoftBody::fCollision::SDF_RS : 0;
+  cloth_->getCollisionShape()->setMargin(scene.cloth.thickness / 2);
+  world_->addSoftBody(cloth_.get());
+
+  for (size_t i = 0; i < n; ++i) cloth_->m_nodes[int(i)].m_v = to_bt(initial.velocities[i]);
+
+  ContactParams contact;
+  contact.table_contact = !bullet_contact;
+  contact.node_radius = scene.cloth.thickness / 2;
+  contact.table_friction = scene.table.friction;
+  contact.table_to_world = Eigen::AngleAxisd(scene.table.tilt_deg * M_PI / 180.0, Eigen::Vector3d::UnitX()).matrix();
+  contact.table_half_size = {scene.table.size[0] / 2, scene.table.size[1] / 2};
+  contact.self_collision = scene.cloth.self_collision;
+  contact.layer_distance = scene.cloth.thickness;
+  contact.cloth_friction = scene.cloth.friction;
+  contact_ = std::make_unique<ContactLayer>(initial.mesh.faces, rest_positions(initial),
+                                            typical_edge_length(initial, links_), contact);
+
+  x_.resize(n);
+  x_start_.resize(n);
+  v_ = initial.velocities;
+  inverse_mass_.resize(n);
+  for (size_t i = 0; i < n; ++i) inverse_mass_[i] = initial.masses[i] > 0 ? 1 / initial.masses[i] : 0;
+}
+
+void BulletClothSimulator::step() {
+  btAlignedObjectArray<btSoftBody::Node>& nodes = cloth_->m_nodes;
+  const int n = nodes.size();
+  for (int i = 0; i < n; ++i) x_start_[size_t(i)] = from_bt(nodes[i].m_x);
+  // Held nodes are kinematic (inverse mass 0): Bullet moves them by v·dt and nothing else.
+  const btVector3 held_velocity = to_bt(held_displacement_ / dt_);
+  for (int i : held_) nodes[i].m_v = held_velocity;
+
+  world_->stepSimulation(dt_, 0, dt_);
+
+  for (int i = 0; i < n; ++i) {
+    x_[size_t(i)] = from_bt(nodes[i].m_x);
+    v_[size_t(i)] = from_bt(nodes[i].m_v);
+  }
+  contact_->apply({x_, x_start_, v_, inverse_mass_}, dt_, damping_factor_);
+  for (int i : held_) x_[size_t(i)] = x_start_[size_t(i)] + held_displacement_;  // exactly where put
+  for (int i = 0; i < n; ++i) {
+    nodes[i].m_x = to_bt(x_[size_t(i)]);
+    nodes[i].m_v = to_bt(v_[size_t(i)]);
+  }
+  held_displacement_.setZero();
+  time_ += dt_;
+  check_finite(x_, time_);
+  check_strain(x_, links_, time_);
+}
+
+double BulletClothSimulator::max_speed() const {
+  double speed2 = 0;
+  for (const auto& v : v_) speed2 = std::max(speed2, v.squaredNorm());
+  return std::sqrt(speed2);
+}
+
+ClothState BulletClothSimulator::state() const {
+  ClothState s = topology_;
+  const btAlignedObjectArray<btSoftBody::Node>& nodes = cloth_->m_nodes;
+  for (int i = 0; i < nodes.size(); ++i) {
+    s.mesh.positions[size_t(i)] = from_bt(nodes[i].m_x);
+    s.velocities[size_t(i)] = from_bt(nodes[i].m_v);
+  }
+  return s;
+}
+
+void BulletClothSimulator::set_positions_velocities(const std::vector<Eigen::Vector3d>& positions,
+                                                    const std::vector<Eigen::Vector3d>& velocities) {
+  btAlignedObjectArray<btSoftBody::Node>& nodes = cloth_->m_nodes;
+  if (positions.size() != size_t(nodes.size()) || velocities.size() != positions.size())
+    throw std::invalid_argument("set_positions_velocities: node count differs from the cloth's");
+  for (int i = 0; i < nodes.size(); ++i) {
+    nodes[i].m_x = nodes[i].m_q = to_bt(positions[size_t(i)]);
+    nodes[i].m_v = to_bt(velocities[size_t(i)]);
+  }
+  v_ = velocities;
+}
+
+void BulletClothSimulator::set_inverse_mass(int node, double inverse_mass) {
+  cloth_->m_nodes[node].m_im = inverse_mass;
+  inverse_mass_[size_t(node)] = inverse_mass;
+}
+
+void BulletClothSimulator::grasp(const std::vector<int>& nodes) {
+  release();
+  held_ = nodes;
+  // Not btSoftBody::setMass: it flags Bullet to reset every rest length to the current shape.
+  for (int i : held_) set_inverse_mass(i, 0);
+  cloth_->updateLinkConstants();
+}
+
+void BulletClothSimulator::release() {
+  if (held_.empty()) return;
+  for (int i : held_) {
+    const double m = topology_.masses[size_t(i)];
+    set_inverse_mass(i, m > 0 ? 1 / m : 0);
+  }
+  held_.clear();
+  held_displacement_.setZero();
+  cloth_->updateLinkConstants();
+}
+
+void BulletClothSimulator::apply_force(const std::vector<int>& nodes, const Eigen::Vector3d& force) {
+  if (nodes.empty()) return;
+  const btVector3 share = to_bt(force / double(nodes.size()));
+  for (int i : nodes) cloth_->addForce(share, i);
+}
+
+}  // namespace
+
+std::unique_ptr<ClothSimulator> make_bullet_simulator(const Scene& scene, const ClothState& initial) {
+  return std::make_unique<BulletClothSimulator>(scene, initial);
+}
+
+}  // namespace clothloop::sim_detail

@@ -1,0 +1,44 @@
+#include "clothloop/sim/cloth_state.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+namespace clothloop {
+
+ClothState flat_cloth(const Scene& scene, double height) {
+  const int cols = scene.cloth.resolution[0], rows = scene.cloth.resolution[1];
+  const double dx = scene.cloth.size[0] / (cols - 1), dy = scene.cloth.size[1] / (rows - 1);
+  const Eigen::Matrix3d tilt =
+      Eigen::AngleAxisd(scene.table.tilt_deg * M_PI / 180.0, Eigen::Vector3d::UnitX()).matrix();
+  ClothState state;
+  state.mesh.rows = rows;
+  state.mesh.cols = cols;
+  state.rest_spacing = {dx, dy};
+  const double z = scene.cloth.thickness / 2 + height;  // node centres sit half a thickness up
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      state.mesh.positions.push_back(tilt * Eigen::Vector3d((c - (cols - 1) / 2.0) * dx,
+                                                            (r - (rows - 1) / 2.0) * dy, z));
+  state.mesh.faces = grid_faces(rows, cols);
+  state.velocities.assign(state.mesh.positions.size(), Eigen::Vector3d::Zero());
+  state.masses.assign(state.mesh.positions.size(), scene.cloth.mass / double(rows * cols));
+  return state;
+}
+
+double max_structural_strain(const ClothState& state) {
+  const ClothMesh& m = state.mesh;
+  if (!m.is_grid()) return 0.0;
+  double strain = 0;
+  auto check = [&](int a, int b, double rest) {
+    strain = std::max(strain, std::abs((m.positions[size_t(a)] - m.positions[size_t(b)]).norm() - rest) / rest);
+  };
+  for (int r = 0; r < m.rows; ++r)
+    for (int c = 0; c < m.cols; ++c) {
+      if (c + 1 < m.cols) check(m.node(r, c), m.node(r, c + 1), state.rest_spacing[0]);
+      if (r + 1 < m.rows) check(m.node(r, c), m.node(r + 1, c), state.rest_spacing[1]);
+    }
+  return strain;
+}
+
+}  // namespace clothloop

@@ -1,0 +1,136 @@
+#include "clothloop/sim/simulator.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "bullet_simulator.h"
+#include "clothloop/core/errors.h"
+
+namespace clothloop {
+
+std::unique_ptr<ClothSimulator> make_simulator(const Scene& scene, const ClothState& initial) {
+  if (initial.size() < 3 || initial.mesh.faces.empty())
+    throw InputError("the initial cloth state has no triangles");
+  if (scene.sim.backend == "bullet") return sim_detail::make_bullet_simulator(scene, initial);
+  throw InputError(scene.source + ": sim.backend '" + scene.sim.backend +
+                   "' is not available in this build (only 'bullet')");
+}
+
+void run_for(ClothSimulator& sim, double duration, const StepObserver& observer) {
+  const long steps = std::lround(duration / sim.timestep());
+  for (long k = 0; k < steps; ++k) {
+    sim.step();
+    if (observer) observer(sim);
+  }
+}
+
+SettleResult settle(ClothSimulator& sim, const SimParams& params, const StepObserver& observer) {
+  SettleResult result;
+  const long max_steps = std::lround(params.settle_max_time / sim.timestep());
+  const long window = std::max(1L, std::lround(params.settle_window / sim.timestep()));
+  long calm = 0;
+  for (long k = 0; k < max_steps; ++k) {
+    sim.step();
+    if (observer) observer(sim);
+    result.duration_s += sim.timestep();
+    result.max_speed = sim.max_speed();
+    calm = result.max_speed < params.settle_speed ? calm + 1 : 0;
+    if (calm >= window) {
+      result.settled = true;
+      return result;
+    }
+  }
+  return result;
+}
+
+std::vector<int> nodes_to_grasp(const ClothState& state, const Eigen::Vector2d& xy, double radius,
+                                double thickness) {
+  const auto& x = state.mesh.positions;
+  std::vector<int> within;
+  int nearest = 0;
+  double nearest_distance = INFINITY, top = -INFINITY;
+  for (int i = 0; i < int(x.size()); ++i) {
+    const double d = (x[size_t(i)].head<2>() - xy).norm();
+    if (d < nearest_distance) nearest_distance = d, nearest = i;
+    if (d <= radius) {
+      within.push_back(i);
+      top = std::max(top, x[size_t(i)].z());
+    }
+  }
+  if (within.empty()) return {nearest};
+  // A gripper closing from above takes the top layer only.
+  std::vector<int> grasped;
+  for (int i : within)
+    if (x[size_t(i)].z() >= top - 2 * thickness) grasped.push_back(i);
+  return grasped;
+}
+
+namespace {
+
+/// Moves the held nodes along a straight line by `displacement` at `speed`.
+void move_straight(ClothSimulator& sim, const Eigen::Vector3d& displacement, double speed,
+                   const StepObserver& observer) {
+  const double length = displacement.norm();
+  if (length == 0) return;
+  const double per_step = speed * sim.timestep();
+  const long steps = std::max(1L, long(std::ceil(length / per_step - 1e-9)));
+  const Eigen::Vector3d increment = displacement / double(steps);
+  for (long k = 0; k < steps; ++k) {
+    sim.move_grasped(increment);
+    sim.step();
+    if (observer) observer(sim);
+  }
+}
+
+/// Uniform number in [lo, hi) from the top 53 bits: the same on every platform.
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * double(rng() >> 11) * 0x1.0p-53;
+}
+
+}  // namespace
+
+void execute_force(ClothSimulator& sim, const GripperParams& gripper, double thickness,
+                   const Eigen::Vector2d& grasp_xy, const Eigen::Vector3d& force, double duration,
+                   const StepObserver& observer) {
+  const std::vector<int> nodes = nodes_to_grasp(sim.state(), grasp_xy, gripper.radius, thickness);
+  const long steps = std::lround(duration / sim.timestep());
+  for (long k = 0; k < steps; ++k) {
+    sim.apply_force(nodes, force);
+    sim.step();
+    if (observer) observer(sim);
+  }
+}
+
+void execute_drag(ClothSimulator& sim, const GripperParams& gripper, double thickness,
+                  const Eigen::Vector2d& grasp_xy, double lift, const Eigen::Vector2d& displacement,
+                  const StepObserver& observer) {
+  sim.grasp(nodes_to_grasp(sim.state(), grasp_xy, gripper.radius, thickness));
+  move_straight(sim, {0, 0, lift}, gripper.speed, observer);
+  move_straight(sim, {displacement.x(), displacement.y(), 0}, gripper.speed, observer);
+  move_straight(sim, {0, 0, -lift}, gripper.speed, observer);
+  sim.release();
+}
+
+std::vector<SettleResult> crumple(ClothSimulator& sim, const Scene& scene, int drops, std::uint64_t seed,
+             const StepObserver& observer) {
+  std::mt19937_64 rng(seed);
+  const CrumpleParams& p = scene.crumple;
+  std::vector<SettleResult> settling;
+  for (int drop = 0; drop < drops; ++drop) {
+    const ClothState state = sim.state();
+    const int node = int(rng() % state.size());
+    const double height = uniform(rng, p.lift_height[0], p.lift_height[1]);
+    const double angle = uniform(rng, 0, 2 * M_PI), distance = uniform(rng, 0, p.lateral);
+    const Eigen::Vector3d& start = state.mesh.positions[size_t(node)];
+    sim.grasp(nodes_to_grasp(state, start.head<2>(), scene.gripper.radius, scene.cloth.thickness));
+    move_straight(sim, {0, 0, std::max(0.0, height - start.z())}, scene.gripper.speed, observer);
+    move_straight(sim, {distance * std::cos(angle), distance * std::sin(angle), 0}, scene.gripper.speed,
+                  observer);
+    run_for(sim, 0.3, observer);  // let the hanging cloth swing out before the drop
+    sim.release();
+    settling.push_back(settle(sim, scene.sim, observer));
+  }
+  return settling;
+}
+
+}  // namespace clothloop

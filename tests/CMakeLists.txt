@@ -1,0 +1,23 @@
+# One GoogleTest executable per module; tests read like specifications of the module.
+# clothloop_test(NAME SOURCES ... LIBS ...): builds tests/<module>/*.cpp into one executable.
+# Tests that run the program get its path as CLOTHLOOP_EXE and the repository as SOURCE_DIR.
+function(clothloop_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  if(NOT T_SOURCES)
+    return()  # a module whose tests are not written yet
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+  target_compile_definitions(${name} PRIVATE
+    CLOTHLOOP_EXE="$<TARGET_FILE:clothloop>"
+    SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+foreach(module core sim render perception planner app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

@@ -1,0 +1,143 @@
+// The closed loop as users run it: flattening episodes, the main job's files, bad input.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "support/run_command.h"
+#include "support/temp_dir.h"
+
+namespace clothloop {
+namespace {
+
+using testing::run_clothloop;
+using testing::scratch_dir;
+using testing::write_text;
+
+constexpr const char* kSmallScene =
+    "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\n"
+    "sim: {settle_max_time: 1.5}\n"
+    "crumple: {lift_height: [0.3, 0.4]}\n"
+    "planner: {max_iterations: 5}\n";
+
+std::vector<nlohmann::json> read_log(const std::filesystem::path& path) {
+  std::vector<nlohmann::json> log;
+  std::ifstream in(path);
+  for (std::string line; std::getline(in, line);) log.push_back(nlohmann::json::parse(line));
+  return log;
+}
+
+double normalised_global(const nlohmann::json& record) {
+  return record["flatness"]["global"]["normalised"].get<double>();
+}
+
+/// A crumpled 16 × 16 cloth and a calibration of its scene, shared by the episode tests.
+class SmallClothEpisode : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::filesystem::path(std::filesystem::temp_directory_path() / "clothloop_tests" / "small_episode");
+    std::filesystem::remove_all(*dir_);
+    std::filesystem::create_directories(*dir_);
+    write_text(*dir_ / "small.yaml", kSmallScene);
+    ASSERT_EQ(run_clothloop("crumple --scene " + scene() + " --drops 2 --seed 5 --out " + state()).exit_code, 0);
+    const auto calibrated = run_clothloop("calibrate --scene " + scene() + " --drops 4");
+    ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;
+  }
+  static std::string scene() { return (*dir_ / "small.yaml").string(); }
+  static std::string state() { return (*dir_ / "crumpled.ply").string(); }
+  static std::filesystem::path* dir_;
+};
+std::filesystem::path* SmallClothEpisode::dir_ = nullptr;
+
+TEST_F(SmallClothEpisode, FiveGeometryIterationsFlattenTheClothAndBeatDoingNothing) {
+  const auto out = *dir_ / "geometry";
+  const auto result = run_clothloop("flatten --scene " + scene() + " --state " + state() + " --method geometry --out " +
+                                    out.string());
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const auto log = read_log(out / "log.jsonl");
+  ASSERT_GE(log.size(), 2u);
+  const auto& start = log.front();
+  const auto& end = log.back();
+  EXPECT_GT(end["flatness"]["coverage"]["raw"].get<double>(), start["flatness"]["coverage"]["raw"].get<double>());
+  EXPECT_GT(end["coverage_mesh"].get<double>(), start["coverage_mesh"].get<double>());
+  EXPECT_GT(normalised_global(end), normalised_global(start));
+
+  // Doing nothing for the same simulated time leaves the settled cloth as it was.
+  const double sim_time = end["sim_time_s"].get<double>();
+  const auto idle_state = (*dir_ / "idle.ply").string();
+  ASSERT_EQ(run_clothloop("simulate --scene " + scene() + " --state " + state() + " --time " +
+                          std::to_string(sim_time) + " --out " + idle_state).exit_code, 0);
+  write_text(*dir_ / "idle.yaml", std::string(kSmallScene) + "");
+  const auto idle_out = *dir_ / "idle";
+  ASSERT_EQ(run_clothloop("flatten --scene " + scene() + " --state " + idle_state + " --out " + idle_out.string() +
+                          " --method geometry").exit_code, 0);
+  const auto idle = read_log(idle_out / "log.jsonl").front();
+  EXPECT_GT(normalised_global(end), normalised_global(idle));
+  EXPECT_GT(end["coverage_mesh"].get<double>(), idle["coverage_mesh"].get<double>());
+}
+
+TEST_F(SmallClothEpisode, EveryIterationIsLoggedWithTheSchemaOfDesign) {
+  const auto out = *dir_ / "clustering";
+  ASSERT_EQ(run_clothloop("flatten --scene " + scene() + " --state " + state() + " --method clustering --out " +
+                          out.string()).exit_code, 0);
+  const auto log = read_log(out / "log.jsonl");
+  ASSERT_FALSE(log.empty());
+  for (size_t i = 0; i < log.size(); ++i) {
+    const auto& r = log[i];
+    EXPECT_EQ(r["iteration"].get<int>(), int(i));
+    for (const char* index : {"global", "local", "coverage"}) {
+      EXPECT_TRUE(r["flatness"][index]["raw"].is_number()) << index;
+      EXPECT_TRUE(r["flatness"][index]["normalised"].is_number()) << index;  // the scene is calibrated
+    }
+    EXPECT_TRUE(r["wrinkles"].is_number());
+    EXPECT_TRUE(r["sim_time_s"].is_number());
+    for (const char* phase : {"render", "perceive", "plan"}) EXPECT_TRUE(r["wall_s"][phase].is_number()) << phase;
+    if (i + 1 < log.size()) {  // every iteration but the last acted
+      ASSERT_TRUE(r["action"].is_object());
+      EXPECT_EQ(r["action"]["method"], "clustering");
+      EXPECT_TRUE(r["wall_s"]["execute"].is_number());
+    }
+  }
+  const auto summary = nlohmann::json::parse(testing::read_bytes(out / "summary.json"));
+  EXPECT_EQ(summary["iterations"].get<int>(), int(log.size()) - 1);
+}
+
+TEST(RunCommand, WritesEveryPromisedFileAndADecodableVideo) {
+  const auto dir = scratch_dir();
+  write_text(dir / "small.yaml", "cloth: {resolution: [12, 12], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0}\n"
+                                 "crumple: {drops: 1}\nplanner: {max_iterations: 2}\n");
+  const auto result = run_clothloop("run --scene " + (dir / "small.yaml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  for (const char* file : {"crumpled.ply", "final.ply", "log.jsonl", "summary.json", "flatness.png", "report.md",
+                           "video.mp4"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / file)) << file;
+  cv::VideoCapture video((dir / "out" / "video.mp4").string());
+  ASSERT_TRUE(video.isOpened());
+  EXPECT_GT(video.get(cv::CAP_PROP_FRAME_COUNT), 10);
+  cv::Mat frame;
+  EXPECT_TRUE(video.read(frame));
+  EXPECT_EQ(frame.cols, 3 * 320);
+  EXPECT_NE(result.output.find("flattened in"), std::string::npos) << result.output;
+}
+
+TEST(FlattenCommand, BadInputExitsWithCodeTwo) {
+  const auto dir = scratch_dir();
+  auto expect_two = [](const testing::CommandResult& r, const std::string& mention) {
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(mention), std::string::npos) << r.output;
+  };
+  const std::string out = " --out " + (dir / "o").string();
+  expect_two(run_clothloop("flatten --state " + (dir / "missing.ply").string() + out), "missing.ply");
+  write_text(dir / "bad_planner.yaml", "planner:\n  force_min: 2\n  force_max: 1\n");
+  expect_two(run_clothloop("flatten --scene " + (dir / "bad_planner.yaml").string() + out), "bad_planner.yaml:3");
+  write_text(dir / "bad_method.yaml", "planner: {method: magic}\n");
+  expect_two(run_clothloop("flatten --scene " + (dir / "bad_method.yaml").string() + out), "method");
+  expect_two(run_clothloop("flatten --method magic" + out), "magic");
+  write_text(dir / "bad.calibration.json", "{\"global\": {\"min\": \"low\"}}");
+  expect_two(run_clothloop("flatten --calibration " + (dir / "bad.calibration.json").string() + out),
+             "bad.calibration.json");
+}
+
+}  // namespace
+}  // namespace clothloop

@@ -1,0 +1,78 @@
+// Scene files: every field optional, and every mistake named by file, line and key.
+#include <gtest/gtest.h>
+
+#include "clothloop/core/errors.h"
+#include "clothloop/core/scene.h"
+
+namespace clothloop {
+namespace {
+
+std::string error_of(const std::string& yaml) {
+  try {
+    parse_scene(yaml, "scene.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Scene, EmptyFileGivesTheDocumentedDefaults) {
+  const Scene scene = parse_scene("", "empty.yaml");
+  EXPECT_EQ(scene.cloth.resolution[0], 40);
+  EXPECT_DOUBLE_EQ(scene.cloth.mass, 0.1);
+  EXPECT_DOUBLE_EQ(scene.table.friction, 0.8);
+  EXPECT_EQ(scene.sim.backend, "bullet");
+  EXPECT_FALSE(scene.planner.halt_global_flatness.has_value());
+}
+
+TEST(Scene, EmbeddedDefaultSceneParsesAndMatchesTheStructDefaults) {
+  const Scene embedded = default_scene();
+  const Scene defaults;
+  EXPECT_EQ(embedded.cloth.resolution, defaults.cloth.resolution);
+  EXPECT_DOUBLE_EQ(embedded.cloth.bend, defaults.cloth.bend);
+  EXPECT_DOUBLE_EQ(embedded.sim.timestep, defaults.sim.timestep);
+  EXPECT_DOUBLE_EQ(embedded.planner.force_max, defaults.planner.force_max);
+  EXPECT_EQ(embedded.camera.noise, defaults.camera.noise);
+}
+
+TEST(Scene, ReadsGivenValues) {
+  const Scene scene = parse_scene("cloth: {resolution: [16, 20], mass: 0.2}\ntable: {tilt_deg: 20}\n"
+                                  "planner: {halt_global_flatness: 80}\n", "s.yaml");
+  EXPECT_EQ(scene.cloth.resolution[1], 20);
+  EXPECT_DOUBLE_EQ(scene.cloth.mass, 0.2);
+  EXPECT_DOUBLE_EQ(scene.table.tilt_deg, 20);
+  EXPECT_DOUBLE_EQ(scene.planner.halt_global_flatness.value(), 80);
+}
+
+TEST(Scene, MalformedYamlNamesFileAndLine) {
+  const std::string e = error_of("cloth:\n  mass: [0.1\n");
+  EXPECT_NE(e.find("scene.yaml:"), std::string::npos) << e;
+  EXPECT_NE(e.find("malformed"), std::string::npos) << e;
+}
+
+TEST(Scene, UnknownKeyIsNamedWithItsLine) {
+  const std::string e = error_of("cloth:\n  mass: 0.1\n  colour: red\n");
+  EXPECT_NE(e.find("scene.yaml:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("colour"), std::string::npos) << e;
+  EXPECT_NE(error_of("gravity: 9.81\n").find("gravity"), std::string::npos);
+}
+
+TEST(Scene, WrongTypeIsNamed) {
+  const std::string e = error_of("table:\n  friction: lots\n");
+  EXPECT_NE(e.find("scene.yaml:2"), std::string::npos) << e;
+  EXPECT_NE(e.find("friction"), std::string::npos) << e;
+}
+
+TEST(Scene, OutOfRangeValuesAreRejected) {
+  EXPECT_NE(error_of("cloth: {resolution: [1, 40]}").find("resolution"), std::string::npos);
+  EXPECT_NE(error_of("cloth: {mass: 0}").find("mass"), std::string::npos);
+  EXPECT_NE(error_of("cloth: {mass: -1}").find("mass"), std::string::npos);
+  EXPECT_NE(error_of("table: {friction: -0.1}").find("friction"), std::string::npos);
+  EXPECT_NE(error_of("sim: {timestep: 0}").find("timestep"), std::string::npos);
+  EXPECT_NE(error_of("sim: {timestep: -0.01}").find("timestep"), std::string::npos);
+  EXPECT_NE(error_of("planner: {force_min: 5, force_max: 1}").find("force_max"), std::string::npos);
+  EXPECT_NE(error_of("sim: {backend: physx}").find("backend"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace clothloop

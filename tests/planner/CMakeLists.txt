@@ -1,0 +1,3 @@
+clothloop_test(planner_tests
+  SOURCES planner_test.cpp
+  LIBS clothloop_planner)

@@ -1,0 +1,122 @@
+// The greedy heuristic of paper §3.4 on synthetic wrinkles with a known answer, and the
+// baselines.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "clothloop/planner/planner.h"
+
+namespace clothloop {
+namespace {
+
+/// A flat 1 mm cloth covering pixels [u0, u1] × [v0, v1], seen by the default camera 1 m above
+/// the table.
+HeightMap rectangle_cloth(int u0, int u1, int v0, int v1) {
+  HeightMap map;
+  map.camera = Camera::looking_down(1.0);
+  map.table.normal = {0, 0, -1};  // camera frame: the table is 1 m ahead, its normal faces the camera
+  map.table.offset = -1.0;
+  map.mm_per_px = 1000.0 / 525.0;
+  map.height_mm = cv::Mat1f(480, 640, 0.0f);
+  map.mask = cv::Mat1b(480, 640, uchar(0));
+  for (int v = v0; v <= v1; ++v)
+    for (int u = u0; u <= u1; ++u) {
+      map.mask(v, u) = 255;
+      map.height_mm(v, u) = 1.0f;
+    }
+  return map;
+}
+
+Wrinkle straight_wrinkle(Eigen::Vector2d a, Eigen::Vector2d b, double score) {
+  Wrinkle w;
+  w.endpoints_px = {a, b};
+  w.centre_px = (a + b) / 2;
+  w.direction_px = (b - a).normalized();
+  w.score = score;
+  return w;
+}
+
+TEST(Heuristic, GraspsTheNearerBorderOnTheBisectorAndPullsAway) {
+  const HeightMap map = rectangle_cloth(170, 470, 90, 390);
+  // A horizontal wrinkle at v = 200: the bisector is vertical; the border above (v = 90) is
+  // nearer than the one below (v = 390).
+  const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 200}, {350, 200}, 500)};
+  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, "geometry");
+  ASSERT_TRUE(action.has_value());
+  EXPECT_NEAR(action->grasp_px.x(), 300, 1.0);
+  EXPECT_NEAR(action->grasp_px.y(), 90, 1.0);
+  // Image up is world +y: the pull points along +y, perpendicular to the wrinkle (world x).
+  EXPECT_NEAR(action->direction.x(), 0.0, 1e-6);
+  EXPECT_NEAR(action->direction.y(), 1.0, 1e-6);
+  const Eigen::Vector3d grasp_world = pixel_to_world(map, {300, 90}, 1.0);
+  EXPECT_NEAR(action->grasp_xy.x(), grasp_world.x(), 1e-9);
+  EXPECT_NEAR(action->grasp_xy.y(), (239.5 - 90) / 525.0 * 0.999, 1e-3);
+  EXPECT_EQ(action->wrinkle_rank, 1);
+}
+
+TEST(Heuristic, DiagonalWrinkleIsPulledPerpendicularlyAwayFromItsCentre) {
+  const HeightMap map = rectangle_cloth(120, 520, 40, 440);
+  const Wrinkle w = straight_wrinkle({300, 260}, {360, 200}, 800);  // 45° in the image
+  const auto action = plan_heuristic(map, {w}, PlannerParams{}, "geometry");
+  ASSERT_TRUE(action.has_value());
+  // The grasp lies on the bisector through the centre, on the cloth border.
+  const Eigen::Vector2d along = w.direction_px, offset = action->grasp_px - w.centre_px;
+  EXPECT_LT(std::abs(offset.normalized().dot(along)), 0.02);
+  const int u = int(std::lround(action->grasp_px.x())), v = int(std::lround(action->grasp_px.y()));
+  const bool at_border = u <= 121 || u >= 519 || v <= 41 || v >= 439;
+  EXPECT_TRUE(at_border) << action->grasp_px.transpose();
+  // World direction: perpendicular to the wrinkle and pointing away from it.
+  const Eigen::Vector2d a = pixel_to_world(map, w.endpoints_px[0], 1).head<2>();
+  const Eigen::Vector2d b = pixel_to_world(map, w.endpoints_px[1], 1).head<2>();
+  const Eigen::Vector2d centre = pixel_to_world(map, w.centre_px, 1).head<2>();
+  EXPECT_LT(std::abs(action->direction.dot((b - a).normalized())), 1e-6);
+  EXPECT_GT(action->direction.dot(action->grasp_xy - centre), 0.0);
+}
+
+TEST(Heuristic, TargetsTheTopScoredWrinkleAndScalesTheForceWithItsScore) {
+  const HeightMap map = rectangle_cloth(170, 470, 90, 390);
+  PlannerParams params;
+  params.force_min = 1.0;
+  params.force_max = 3.0;
+  params.score_for_max = 1000.0;
+  const std::vector<Wrinkle> wrinkles{straight_wrinkle({200, 150}, {260, 150}, 250),
+                                      straight_wrinkle({300, 300}, {300, 360}, 500)};
+  const auto action = plan_heuristic(map, wrinkles, params, "geometry");
+  ASSERT_TRUE(action.has_value());
+  EXPECT_EQ(action->wrinkle_rank, 2);
+  EXPECT_NEAR(action->force, 2.0, 1e-12);  // half of score_for_max: halfway between the clamps
+  EXPECT_NEAR(action->distance, (params.pull_min + params.pull_max) / 2, 1e-12);
+  // The vertical wrinkle at u = 300: the nearer border along u is the left one (u = 170).
+  EXPECT_NEAR(action->grasp_px.x(), 170, 1.0);
+  EXPECT_LT(action->direction.x(), -0.999);
+  const std::vector<Wrinkle> huge{straight_wrinkle({200, 150}, {260, 150}, 1e6)};
+  EXPECT_DOUBLE_EQ(plan_heuristic(map, huge, params, "geometry")->force, 3.0);  // clamped
+}
+
+TEST(Heuristic, NoWrinkleMeansNoAction) {
+  EXPECT_FALSE(plan_heuristic(rectangle_cloth(170, 470, 90, 390), {}, PlannerParams{}, "geometry"));
+}
+
+TEST(Baselines, CornerPullsTheHighestBorderPointAwayFromTheCentroid) {
+  HeightMap map = rectangle_cloth(170, 470, 90, 390);
+  map.height_mm(390, 470) = 30.0f;  // a raised corner (bottom right in the image)
+  const auto action = plan_corner(map, PlannerParams{});
+  ASSERT_TRUE(action.has_value());
+  EXPECT_EQ(action->grasp_px, Eigen::Vector2d(470, 390));
+  EXPECT_GT(action->direction.x(), 0.5);   // image right = world +x
+  EXPECT_LT(action->direction.y(), -0.5);  // image down = world −y
+}
+
+TEST(Baselines, RandomPullIsOnTheBorderOutwardsAndDeterministic) {
+  const HeightMap map = rectangle_cloth(170, 470, 90, 390);
+  const auto a = plan_random(map, PlannerParams{}, 11), b = plan_random(map, PlannerParams{}, 11);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->grasp_px, b->grasp_px);
+  const Eigen::Vector2d g = a->grasp_px;
+  EXPECT_TRUE(g.x() == 170 || g.x() == 470 || g.y() == 90 || g.y() == 390);
+  const Eigen::Vector2d centre = pixel_to_world(map, {320, 240}, 1).head<2>();
+  EXPECT_GT(a->direction.dot(a->grasp_xy - centre), 0.0);
+}
+
+}  // namespace
+}  // namespace clothloop

@@ -1,0 +1,144 @@
+// The Bullet cloth against analytic physics: rest on the table, Coulomb friction on a tilted
+// table, a corner dragged along the table. Each test would fail if the physics were wrong.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "clothloop/core/scene.h"
+#include "clothloop/sim/simulator.h"
+
+namespace clothloop {
+namespace {
+
+constexpr double kG = 9.81;
+
+Eigen::Vector3d centre(const ClothState& s) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& x : s.mesh.positions) c += x;
+  return c / double(s.size());
+}
+
+TEST(Rest, FlatClothDroppedFromFiveCentimetresSettlesOnTheTable) {
+  const Scene scene = default_scene();
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.05));
+  const SettleResult settled = settle(*sim, scene.sim);
+  EXPECT_TRUE(settled.settled) << "largest speed " << settled.max_speed;
+  const ClothState s = sim->state();
+  for (const auto& x : s.mesh.positions) {
+    ASSERT_TRUE(x.allFinite());
+    EXPECT_GE(x.z(), 0.0);
+    EXPECT_LE(x.z(), scene.cloth.thickness + 0.002);
+  }
+  EXPECT_LT(max_structural_strain(s), 0.05);
+}
+
+/// A flat cloth at rest on a table tilted by `tilt_deg` with cloth–table friction `mu`.
+/// No air damping: the analytic sliding law has none.
+std::unique_ptr<ClothSimulator> cloth_on_slope(double tilt_deg, double mu, Scene& scene) {
+  scene = default_scene();
+  scene.table.tilt_deg = tilt_deg;
+  scene.table.friction = mu;
+  scene.cloth.damping = 0.0;
+  return make_simulator(scene, flat_cloth(scene, 0.0));
+}
+
+TEST(Friction, StaticFrictionHoldsTheClothOnATwentyDegreeSlopeWithMuHalf) {
+  Scene scene;
+  auto sim = cloth_on_slope(20.0, 0.5, scene);  // tan 20° = 0.364 < 0.5: must stick
+  const Eigen::Vector3d start = centre(sim->state());
+  run_for(*sim, 2.0);
+  EXPECT_LT((centre(sim->state()) - start).norm(), 0.005);
+}
+
+TEST(Friction, SlidingClothAcceleratesAsCoulombSays) {
+  // 0.6 s keeps the cloth on the 1.2 m table (it slides about 0.27 m).
+  const double theta = 20.0 * M_PI / 180.0, mu = 0.2, duration = 0.6;
+  Scene scene;
+  auto sim = cloth_on_slope(20.0, mu, scene);
+  const Eigen::Vector3d start = centre(sim->state());
+  run_for(*sim, duration);
+  const double distance = (centre(sim->state()) - start).norm();
+  const double measured = 2 * distance / (duration * duration);  // from s = a t² / 2
+  const double expected = kG * (std::sin(theta) - mu * std::cos(theta));
+  EXPECT_NEAR(measured, expected, 0.2 * expected) << "distance " << distance << " m";
+  // The cloth slides down the slope: −y in the table frame tilted about +x.
+  const Eigen::Vector3d down_slope(0, -std::cos(theta), -std::sin(theta));
+  EXPECT_GT((centre(sim->state()) - start).normalized().dot(down_slope), 0.99);
+}
+
+TEST(Friction, FrictionlessTableGivesFreeSliding) {
+  // Sanity check of the measurement above: with μ = 0 the cloth slides with g sin θ.
+  const double theta = 20.0 * M_PI / 180.0, duration = 0.4;
+  Scene scene;
+  auto sim = cloth_on_slope(20.0, 0.0, scene);
+  const Eigen::Vector3d start = centre(sim->state());
+  run_for(*sim, duration);
+  const double measured = 2 * (centre(sim->state()) - start).norm() / (duration * duration);
+  EXPECT_NEAR(measured, kG * std::sin(theta), 0.05 * kG * std::sin(theta));
+}
+
+TEST(Drag, CornerDraggedTenCentimetresAlongXEndsAtTheTarget) {
+  const Scene scene = default_scene();
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+  const ClothState start = sim->state();
+  // Node (0, cols − 1): the corner at +x, −y, so +x pulls it away from the cloth.
+  const int corner = scene.cloth.resolution[0] - 1;
+  const Eigen::Vector3d target = start.mesh.positions[corner] + Eigen::Vector3d(0.10, 0, 0);
+  double worst_strain = 0;
+  const StepObserver watch = [&](const ClothSimulator& s) {
+    worst_strain = std::max(worst_strain, max_structural_strain(s.state()));
+  };
+  execute_drag(*sim, scene.gripper, scene.cloth.thickness, start.mesh.positions[corner].head<2>(), 0.0,
+               {0.10, 0}, watch);
+  EXPECT_LT(worst_strain, 0.30);
+  settle(*sim, scene.sim);
+  const ClothState end = sim->state();
+  EXPECT_LT((end.mesh.positions[corner] - target).norm(), 0.01);
+  EXPECT_LT(max_structural_strain(end), 0.05);
+  // The far corner did not follow: the pull was local, friction held the rest.
+  // The cloth followed its corner as a whole (it is nearly inextensible): the opposite corner
+  // moved along +x too (it also swings round, as a cloth pulled by a corner does).
+  const size_t far = end.size() - size_t(scene.cloth.resolution[0]);  // node (rows − 1, 0)
+  EXPECT_GT((end.mesh.positions[far] - start.mesh.positions[far]).x(), 0.03);
+}
+
+/// Pushes the middle of the −x border with `force` (N) for `duration` (s); returns how far
+/// that border point moved once the cloth settled.
+Eigen::Vector3d border_moved_by_force(const Eigen::Vector3d& force, double duration) {
+  const Scene scene = default_scene();
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+  const ClothState start = sim->state();
+  const size_t edge_middle = size_t(scene.cloth.resolution[0] * (scene.cloth.resolution[1] / 2));
+  execute_force(*sim, scene.gripper, scene.cloth.thickness, start.mesh.positions[edge_middle].head<2>(), force,
+                duration);
+  const SettleResult settled = settle(*sim, scene.sim);
+  EXPECT_TRUE(settled.settled) << "largest speed " << settled.max_speed;
+  return sim->state().mesh.positions[edge_middle] - start.mesh.positions[edge_middle];
+}
+
+TEST(Gripper, ForceBelowTheClothsFrictionDoesNotSlideIt) {
+  // The cloth is nearly inextensible, so a pull must overcome μ·M·g = 0.8 · 0.1 kg · g = 0.78 N.
+  EXPECT_LT(border_moved_by_force({-0.5, 0, 0}, 0.2).norm(), 0.005);
+}
+
+TEST(Gripper, ForceAboveTheClothsFrictionSlidesItAlongTheForce) {
+  // Net 1.2 − 0.78 N on 0.1 kg for 0.2 s, then sliding to rest: about 0.08 + 0.05 m.
+  const Eigen::Vector3d moved = border_moved_by_force({-1.2, 0, 0}, 0.2);
+  EXPECT_LT(moved.x(), -0.05);
+  EXPECT_GT(moved.x(), -0.3);
+  EXPECT_LT(std::abs(moved.y()), 0.2 * std::abs(moved.x()));
+}
+
+TEST(Settle, ReportsWhenTheTimeLimitStopsIt) {
+  Scene scene = default_scene();
+  scene.sim.settle_max_time = 0.05;  // a 5 cm drop takes 0.1 s to even land
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.05));
+  const SettleResult r = settle(*sim, scene.sim);
+  EXPECT_FALSE(r.settled);
+  EXPECT_NEAR(r.duration_s, 0.05, scene.sim.timestep);
+  EXPECT_GT(r.max_speed, scene.sim.settle_speed);
+}
+
+}  // namespace
+}  // namespace clothloop
