@@ -10,8 +10,10 @@ add_custom_command(
   DEPENDS ${default_calibration} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
   COMMENT "Embedding scenes/default.calibration.json")
 
-add_executable(clothloop
-  main.cpp
+# Everything but main() is a library, so tests can call the episode and benchmark code.
+add_library(clothloop_app STATIC
+  bench_command.cpp
+  benchmark_tables.cpp
   calibration_io.cpp
   common_options.cpp
   episode.cpp
@@ -22,7 +24,10 @@ add_executable(clothloop
   report.cpp
   sim_commands.cpp
   ${generated}/default_calibration_json.h)
-target_include_directories(clothloop PRIVATE ${PROJECT_SOURCE_DIR} ${generated})
-target_link_libraries(clothloop PRIVATE
+target_include_directories(clothloop_app PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${generated})
+target_link_libraries(clothloop_app PUBLIC
   clothloop_planner clothloop_perception clothloop_render clothloop_sim clothloop_image_io clothloop_core
   opencv_imgproc nlohmann_json::nlohmann_json CLI11::CLI11 spdlog::spdlog fmt::fmt)
+
+add_executable(clothloop main.cpp)
+target_link_libraries(clothloop PRIVATE clothloop_app)

@@ -17,6 +17,7 @@
 #include "clothloop/perception/calibration.h"
 #include "clothloop/perception/clustering.h"
 #include "clothloop/perception/flatness.h"
+#include "clothloop/perception/geometry.h"
 #include "clothloop/perception/height_map.h"
 #include "clothloop/perception/perception_json.h"
 #include "clothloop/render/overlay.h"
@@ -25,7 +26,7 @@ namespace clothloop::app {
 namespace {
 
 struct PerceiveOptions {
-  std::string depth, camera, method = "clustering", out, overlay, calibration;
+  std::string depth, camera, method = "geometry", out, overlay, calibration;
   double flat_area_m2 = 0.0;  // 0 = from the calibration file, else the default scene's cloth
 };
 
@@ -98,9 +99,20 @@ void perceive(const PerceiveOptions& options) {
                   {"merge_distance_px", params.merge_distance_px},
                   {"min_wrinkle_pixels", params.min_wrinkle_pixels}};
   } else {
-    // TODO(lead): wire the geometry-based analysis (paper §3.3) here when it lands: fill
-    // `wrinkles`, `local_wrinkledness` and `parameters` like the clustering branch.
-    throw InputError("--method " + options.method + ": the geometry-based analysis is not available yet; use --method clustering");
+    // Geometry-based analysis (paper §3.3); a fitted plane means a real sensor, whose
+    // millimetre quantisation needs the Kinect parameter set (docs/perception.md).
+    const GeometryParams params = map.plane_fitted ? kinect_geometry_params() : GeometryParams{};
+    const GeometryResult result = analyse_geometry(map, params);
+    wrinkles = result.wrinkles;
+    local_wrinkledness = result.local_wrinkledness;
+    parameters = {{"parameter_set", map.plane_fitted ? "kinect" : "default"},
+                  {"patch_size_px", params.patch_size_px},
+                  {"tilings", params.tilings},
+                  {"derivative_sigma_px", params.derivative_sigma_px},
+                  {"pyramid_levels", params.pyramid_levels},
+                  {"min_wrinkle_length_px", params.min_wrinkle_length_px},
+                  {"min_wrinkle_height_mm", params.min_wrinkle_height_mm},
+                  {"triplet_to_foot", params.triplet_to_foot}};
   }
   const double wrinkles_ms = milliseconds_since(step);
 
@@ -139,7 +151,7 @@ void add_perceive_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--depth", options->depth, "Depth image: 16-bit PNG in mm (0 = none) or float32 TIFF in m")->required();
   cmd->add_option("--camera", options->camera,
                   "Camera YAML (default: Kinect v1 intrinsics, table plane fitted by RANSAC)");
-  cmd->add_option("--method", options->method, "Wrinkle analysis (default: clustering)")
+  cmd->add_option("--method", options->method, "Wrinkle analysis: geometry (paper §3.3, default) or clustering (§3.2)")
       ->check(CLI::IsMember({"clustering", "geometry"}));
   cmd->add_option("--out", options->out, "Output perception JSON")->required();
   cmd->add_option("--overlay", options->overlay, "Output PNG: depth colour map with the ranked wrinkles");

@@ -1,5 +1,6 @@
 #include "app/plots.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -19,7 +20,12 @@ std::vector<double> flatness_series(const std::vector<nlohmann::json>& log, cons
 }
 
 void write_line_plot(const std::filesystem::path& path, const std::string& title, const std::string& y_label,
-                     const std::vector<PlotSeries>& series) {
+                     const std::vector<PlotSeries>& all_series) {
+  // gnuplot refuses a line without a single point: leave such series out.
+  std::vector<PlotSeries> series;
+  for (const auto& s : all_series)
+    if (std::any_of(s.values.begin(), s.values.end(), [](double v) { return std::isfinite(v); })) series.push_back(s);
+  if (series.empty()) series.push_back({"(no values)", {0.0}, false});
   const std::filesystem::path data = temporary_beside(path.string() + ".dat");
   const std::filesystem::path script = temporary_beside(path.string() + ".gp");
   const std::filesystem::path image = temporary_beside(path);

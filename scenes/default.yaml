@@ -7,7 +7,7 @@ cloth:
   thickness: 0.002          # m
   stretch: 1.0              # structural stiffness (0, 1]
   shear: 0.9                # shear stiffness [0, 1]
-  bend: 0.2                 # bending stiffness [0, 1]
+  bend: 0.05                # bending stiffness [0, 1]
   damping: 1.0              # 1/s
   friction: 0.5             # cloth-cloth mu
   self_collision: true
@@ -19,10 +19,10 @@ sim:
   backend: bullet
   contact: coulomb
   timestep: 0.0041666666666666666
-  solver_iterations: 20
+  solver_iterations: 30
   settle_speed: 0.005       # m/s
   settle_window: 0.1        # s
-  settle_max_time: 3.0      # s
+  settle_max_time: 2.0      # s
   seed: 1
 gripper:
   radius: 0.02              # m

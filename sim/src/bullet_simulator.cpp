@@ -166,6 +166,15 @@ void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& ini
   contact.cloth_friction = scene.cloth.friction;
   contact_ = std::make_unique<ContactLayer>(initial.mesh.faces, rest_positions(initial),
                                             typical_edge_length(initial, links_), contact);
+  // The contact layer alternates its self-collision passes with passes over these links.
+  std::vector<LinkConstraint> contact_links;
+  for (const Link& link : links_) {
+    const double k = link.kind == LinkKind::kStructural ? scene.cloth.stretch
+                     : link.kind == LinkKind::kShear    ? scene.cloth.shear
+                                                        : scene.cloth.bend;
+    if (k > 0) contact_links.push_back({link.a, link.b, link.rest_length, k});
+  }
+  contact_->set_links(std::move(contact_links));
 
   x_.resize(n);
   x_start_.resize(n);

@@ -3,9 +3,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <climits>
 #include <numeric>
-#include <cstdio>
-#include <cstdlib>  // DEBUG
 
 namespace clothloop::sim_detail {
 namespace {
@@ -83,6 +82,12 @@ constexpr double kCollisionThickness = 1e-5;
 /// per step (m).
 constexpr double kListSlack = 0.004;
 constexpr double kSlowStep = 0.001;
+/// Consecutive steps of collisions after which a pair counts as tangled, and how many steps
+/// it is then released for.
+constexpr int kTangleSteps = 5;
+constexpr int kReleaseSteps = 120;
+/// Relative stretch of a link beyond which its nodes leave self-collision for the step.
+constexpr double kReleaseStretch = 0.5;
 /// Fail-safe rounds (impact zones only grow, so this bounds the work).
 constexpr int kMaxZoneRounds = 64;
 
@@ -171,10 +176,10 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
   if (params_.self_collision && !faces_.empty()) {
     weight_ = p.inverse_mass;
     held_.assign(n, 0);
-    for (size_t i = 0; i < n; ++i) {
-      held_[i] = p.inverse_mass[i] == 0;
-    }
+    for (size_t i = 0; i < n; ++i) held_[i] = p.inverse_mass[i] == 0;
     if (candidates_stale(p)) find_candidate_pairs(p);
+    collided_now_.clear();
+    mark_overstretched(p);
     // CCD passes: the first tests every candidate, later ones only pairs with a node moved
     // (or a collision found) by the previous pass: the others' verdict cannot have changed.
     auto collision_passes = [&]() {
@@ -186,23 +191,25 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
       }
       return found;
     };
+    // Proximity first, on start-of-step geometry (crossing-free, so its normals are
+    // reliable), interleaved with passes over the cloth's links so the two agree when the
+    // step ends (a hard contact projection after the link solve would leave stretched or
+    // crushed links, which the next step's link solve turns into velocity: pops).
+    // Without any contact there is nothing to reconcile: no extra link passes (they would
+    // hold nodes lying on the table, which do not move in them, and change a free cloth).
+    build_proximity(p);
+    if (!proximity_.empty())
+      for (int k = 0; k < params_.self_iterations; ++k) {
+        resolve_proximity(p);
+        if (!links_.empty()) solve_links(p);
+      }
+    // Then CCD over the whole step, the valve, and the fail-safe.
     dirty_.assign(n, 1);
-    collision_passes();
-    // Proximity on the crossing-free end state, then CCD again for what its pushes moved.
-    before_proximity_ = p.x;
-    resolve_proximity(p);
-    for (size_t i = 0; i < n; ++i)
-      if (p.x[i] != before_proximity_[i]) dirty_[i] = 1;
+    before_collisions_ = p.x;
+    if (collision_passes() > 0 || !collided_now_.empty()) release_overstretched(p);
     if (collision_passes() > 0) impact_zones(p);
+    update_tangles();
     if (params_.table_contact) resolve_table_contact(p, dt);
-  }
-  if (std::getenv("CONTACT_DEBUG")) {
-    static long step = 0;
-    ++step;
-    if (stats_.collisions || stats_.impact_zone_rounds || step % 100 == 0)
-      std::fprintf(stderr, "step %ld vf %zu ee %zu prox %zu/%d coll %d zones %d/%d unres %d\n", step, node_faces_.size(),
-                   edge_edges_.size(), near_node_faces_.size() + near_edge_edges_.size(), stats_.proximity_corrections, stats_.collisions,
-                   stats_.impact_zone_rounds, stats_.impact_zone_nodes, stats_.unresolved);
   }
   // Velocities follow the corrected displacement (v = scale · Δx / dt); a node resting on the
   // table keeps no velocity into it.
@@ -416,60 +423,181 @@ bool ContactLayer::project(ParticleView& p, const int* nodes, const double* coef
 // several steps instead of popping. The closest points are recomputed in every pass, so a
 // node sliding past a vertex or around a fold follows the true distance instead of a
 // half-space frozen at the start of the step.
-void ContactLayer::resolve_proximity(ParticleView& p) {
+namespace {
+
+double node_face_distance(const std::vector<Vector3d>& at, int node, const std::array<int, 3>& f, Vector3d* bary,
+                          Vector3d* gap) {
+  const Vector3d &q = at[size_t(node)], &a = at[size_t(f[0])], &b = at[size_t(f[1])], &c = at[size_t(f[2])];
+  *bary = closest_barycentric(q, a, b, c);
+  *gap = q - ((*bary)[0] * a + (*bary)[1] * b + (*bary)[2] * c);
+  return gap->norm();
+}
+
+double edge_edge_distance(const std::vector<Vector3d>& at, const std::array<int, 2>& ea, const std::array<int, 2>& eb,
+                          Eigen::Vector2d* su, Vector3d* gap) {
+  const Vector3d &p0 = at[size_t(ea[0])], &p1 = at[size_t(ea[1])], &q0 = at[size_t(eb[0])], &q1 = at[size_t(eb[1])];
+  *su = closest_segment_parameters(p0, p1, q0, q1);
+  *gap = (q0 + (*su)[1] * (q1 - q0)) - (p0 + (*su)[0] * (p1 - p0));
+  return gap->norm();
+}
+
+}  // namespace
+
+// Proximity (Bridson §7.1): every candidate pair closer than h at the start of the step, or
+// predicted (linearly, along the start direction) to come closer by its end, gets a
+// constraint along its start-of-step separation — reliable, because the start is free of
+// crossings — asking for h at the end of the step, or d_start + max_push when it began
+// deeper, so a layer pressed closer than h relaxes over several steps instead of popping.
+// A pair predicted to end more than h past its start plane has slid past (around a vertex,
+// a fold) rather than approached: the frozen half-space would yank it back, so CCD judges it.
+void ContactLayer::build_proximity(const ParticleView& p) {
   const double h = params_.layer_distance;
-  const auto& xs = p.x_start;
-  const auto& x = p.x;
-  near_node_faces_.clear();
-  near_edge_edges_.clear();
-  auto node_face_distance = [&](const std::vector<Vector3d>& at, const NodeFace& pair, Vector3d* bary, Vector3d* gap) {
-    const auto& f = faces_[size_t(pair.face)];
-    const Vector3d &q = at[size_t(pair.node)], &a = at[size_t(f[0])], &b = at[size_t(f[1])], &c = at[size_t(f[2])];
-    *bary = closest_barycentric(q, a, b, c);
-    *gap = q - ((*bary)[0] * a + (*bary)[1] * b + (*bary)[2] * c);
-    return gap->norm();
-  };
-  auto edge_edge_distance = [&](const std::vector<Vector3d>& at, const EdgeEdge& pair, Eigen::Vector2d* su, Vector3d* gap) {
-    const auto& ea = edges_[size_t(pair.edge_a)];
-    const auto& eb = edges_[size_t(pair.edge_b)];
-    const Vector3d &p0 = at[size_t(ea[0])], &p1 = at[size_t(ea[1])], &q0 = at[size_t(eb[0])], &q1 = at[size_t(eb[1])];
-    *su = closest_segment_parameters(p0, p1, q0, q1);
-    *gap = (q0 + (*su)[1] * (q1 - q0)) - (p0 + (*su)[0] * (p1 - p0));
-    return gap->norm();
+  proximity_.clear();
+  auto add = [&](std::uint64_t key, const std::array<int, 4>& nodes, const std::array<double, 4>& coefficients,
+                 const Vector3d& gap) {
+    const double d0 = gap.norm();
+    if (d0 < 1e-9 || d0 >= h + params_.max_push + 4 * h) return;
+    if (is_released(key) || any_overstretched(nodes.data())) return;
+    const Vector3d direction = gap / d0;
+    double end = 0;
+    for (int k = 0; k < 4; ++k) end += coefficients[size_t(k)] * p.x[size_t(nodes[size_t(k)])].dot(direction);
+    if (end >= h || end < -h) return;
+    proximity_.push_back({nodes, coefficients, direction, std::min(h, d0 + params_.max_push)});
   };
   Vector3d bary, gap;
   Eigen::Vector2d su;
   for (const NodeFace& pair : node_faces_) {
-    const double d0 = node_face_distance(xs, pair, &bary, &gap);
-    if (d0 < h || node_face_distance(x, pair, &bary, &gap) < h) near_node_faces_.push_back({pair, d0});
+    const auto& f = faces_[size_t(pair.face)];
+    node_face_distance(p.x_start, pair.node, f, &bary, &gap);
+    add((std::uint64_t(pair.node) << 32) | std::uint32_t(pair.face), {pair.node, f[0], f[1], f[2]},
+        {1, -bary[0], -bary[1], -bary[2]}, gap);
   }
   for (const EdgeEdge& pair : edge_edges_) {
-    const double d0 = edge_edge_distance(xs, pair, &su, &gap);
-    if (d0 < h || edge_edge_distance(x, pair, &su, &gap) < h) near_edge_edges_.push_back({pair, d0});
+    const auto& ea = edges_[size_t(pair.edge_a)];
+    const auto& eb = edges_[size_t(pair.edge_b)];
+    edge_edge_distance(p.x_start, ea, eb, &su, &gap);
+    // End-point cases are vertex–edge proximities, which the node–face pairs already cover.
+    if (su[0] <= 0 || su[0] >= 1 || su[1] <= 0 || su[1] >= 1) continue;
+    add((std::uint64_t(1) << 63) | (std::uint64_t(pair.edge_a) << 32) | std::uint32_t(pair.edge_b),
+        {ea[0], ea[1], eb[0], eb[1]}, {-(1 - su[0]), -su[0], 1 - su[1], su[1]}, gap);
   }
-  auto target_for = [&](double d0) { return std::min(h, d0 + params_.max_push); };
-  for (int k = 0; k < params_.self_iterations; ++k) {
-    for (const auto& [pair, d0] : near_node_faces_) {
-      const double target = target_for(d0);
-      const double d = node_face_distance(x, pair, &bary, &gap);
-      if (d >= target || d < 1e-9) continue;  // far enough, or touching with no defined side
-      const auto& f = faces_[size_t(pair.face)];
-      const int nodes[4] = {pair.node, f[0], f[1], f[2]};
-      const double coefficients[4] = {1, -bary[0], -bary[1], -bary[2]};
-      project(p, nodes, coefficients, 4, gap / d, target, true);
-      ++stats_.proximity_corrections;
+}
+
+// One Gauss–Seidel pass over the proximity constraints, with cloth–cloth friction.
+void ContactLayer::resolve_proximity(ParticleView& p) {
+  for (const Constraint& c : proximity_) {
+    project(p, c.nodes.data(), c.coefficients.data(), 4, c.direction, c.target, true);
+    ++stats_.proximity_corrections;
+  }
+}
+
+bool ContactLayer::is_released(std::uint64_t key) const {
+  if (released_.empty()) return false;
+  const auto it = std::lower_bound(released_.begin(), released_.end(), std::pair<std::uint64_t, int>{key, INT_MIN});
+  return it != released_.end() && it->first == key;
+}
+
+// Tangle release. A pair that needs a collision response in many consecutive steps is not
+// approaching: it is already tangled (an earlier crossing was missed, or the cloth was
+// loaded tangled), and the cloth pulls it through every step. Holding it would fight the
+// links forever (stretch, pops, blow-ups), so it is released — ignored by CCD — for a while,
+// and the links may pull it back to its right side. Sorted vectors keep this deterministic.
+void ContactLayer::update_tangles() {
+  std::sort(collided_now_.begin(), collided_now_.end());
+  collided_now_.erase(std::unique(collided_now_.begin(), collided_now_.end()), collided_now_.end());
+  std::vector<std::pair<std::uint64_t, int>> streak, released;
+  for (const auto& [key, left] : released_)
+    if (left > 1) released.push_back({key, left - 1});
+  size_t j = 0;
+  for (std::uint64_t key : collided_now_) {
+    while (j < collision_streak_.size() && collision_streak_[j].first < key) ++j;
+    const int steps = (j < collision_streak_.size() && collision_streak_[j].first == key ? collision_streak_[j].second : 0) + 1;
+    if (steps >= kTangleSteps) released.push_back({key, kReleaseSteps});
+    else streak.push_back({key, steps});
+  }
+  std::sort(released.begin(), released.end());
+  collision_streak_.swap(streak);
+  released_.swap(released);
+  stats_.released_pairs = int(released_.size());
+}
+
+// Safety valve: a node whose link is stretched far beyond its rest length is being pulled
+// hard by the cloth (by the gripper, or through a tangle); holding it in contact would let
+// the link tear (Bullet's links do not stop at any length). Its pairs are left out this step.
+void ContactLayer::mark_overstretched(const ParticleView& p) {
+  overstretched_.assign(p.x.size(), 0);
+  const double limit2 = (1 + kReleaseStretch) * (1 + kReleaseStretch);
+  for (const LinkConstraint& link : links_) {
+    const double length2 = (p.x[size_t(link.a)] - p.x[size_t(link.b)]).squaredNorm();
+    if (length2 > limit2 * link.rest_length * link.rest_length) overstretched_[size_t(link.a)] = overstretched_[size_t(link.b)] = 1;
+  }
+}
+
+std::array<int, 4> ContactLayer::pair_nodes(std::uint64_t key) const {
+  const int first = int((key >> 32) & 0x7fffffffu), second = int(key & 0xffffffffu);
+  if (key >> 63) {
+    const auto& a = edges_[size_t(first)];
+    const auto& b = edges_[size_t(second)];
+    return {a[0], a[1], b[0], b[1]};
+  }
+  const auto& f = faces_[size_t(second)];
+  return {first, f[0], f[1], f[2]};
+}
+
+// The other half of the valve: a collision response that had to stretch a link far beyond
+// its rest length is fighting the cloth (a tangle pulled through, or a gripper pulling), not
+// stopping an approach. Its nodes go back to where the solver put them, and the pairs
+// they collided in are released (see update_tangles), so the links win and may untangle it.
+void ContactLayer::release_overstretched(ParticleView& p) {
+  mark_overstretched(p);
+  if (std::find(overstretched_.begin(), overstretched_.end(), 1) == overstretched_.end()) return;
+  for (size_t i = 0; i < p.x.size(); ++i)
+    if (overstretched_[i] && p.x[i] != before_collisions_[i]) {
+      p.x[i] = before_collisions_[i];
+      dirty_[i] = 1;
     }
-    for (const auto& [pair, d0] : near_edge_edges_) {
-      const double target = target_for(d0);
-      const double d = edge_edge_distance(x, pair, &su, &gap);
-      // End-point cases are vertex–edge proximities, which the node–face pairs already cover.
-      if (d >= target || d < 1e-9 || su[0] <= 0 || su[0] >= 1 || su[1] <= 0 || su[1] >= 1) continue;
-      const auto& ea = edges_[size_t(pair.edge_a)];
-      const auto& eb = edges_[size_t(pair.edge_b)];
-      const int nodes[4] = {ea[0], ea[1], eb[0], eb[1]};
-      const double coefficients[4] = {-(1 - su[0]), -su[0], 1 - su[1], su[1]};
-      project(p, nodes, coefficients, 4, gap / d, target, true);
-      ++stats_.proximity_corrections;
+  std::sort(collided_now_.begin(), collided_now_.end());
+  collided_now_.erase(std::unique(collided_now_.begin(), collided_now_.end()), collided_now_.end());
+  std::vector<std::uint64_t> kept;
+  for (std::uint64_t key : collided_now_) {
+    const auto q = pair_nodes(key);
+    if (any_overstretched(q.data())) {
+      if (!is_released(key)) released_.push_back({key, kReleaseSteps});
+    } else {
+      kept.push_back(key);
+    }
+  }
+  std::sort(released_.begin(), released_.end());
+  collided_now_.swap(kept);
+}
+
+bool ContactLayer::any_overstretched(const int* nodes) const {
+  return overstretched_[size_t(nodes[0])] || overstretched_[size_t(nodes[1])] || overstretched_[size_t(nodes[2])] ||
+         overstretched_[size_t(nodes[3])];
+}
+
+void ContactLayer::set_links(std::vector<LinkConstraint> links) { links_ = std::move(links); }
+
+// One Gauss–Seidel pass over the links, the same projection as Bullet's PSolve_Links
+// (btSoftBody.cpp: k = (l0² − l²) / (c0 (l0² + l²)), c0 = (w_a + w_b) / stiffness), with the
+// self-collision weights: held nodes and nodes resting on the table do not move (the table
+// friction decided their step).
+void ContactLayer::solve_links(ParticleView& p) {
+  for (const LinkConstraint& link : links_) {
+    const size_t a = size_t(link.a), b = size_t(link.b);
+    const double wa = on_table_[a] ? 0.0 : weight_[a], wb = on_table_[b] ? 0.0 : weight_[b];
+    if (wa + wb == 0) continue;
+    const Vector3d delta = p.x[b] - p.x[a];
+    const double length2 = delta.squaredNorm(), rest2 = link.rest_length * link.rest_length;
+    if (rest2 + length2 <= 1e-300) continue;
+    const double k = (rest2 - length2) / ((wa + wb) / link.stiffness * (rest2 + length2));
+    if (wa > 0) {
+      p.x[a] -= delta * (k * wa);
+      touched_[a] = 1;
+    }
+    if (wb > 0) {
+      p.x[b] += delta * (k * wb);
+      touched_[b] = 1;
     }
   }
 }
@@ -503,14 +631,16 @@ int ContactLayer::detect_collisions(ParticleView& p, bool respond) {
     first.max().array() += kCollisionThickness;
     return !first.intersects(second);
   };
-  auto handle = [&](const std::array<int, 4>& q, const std::array<double, 4>& coefficients, const Vector3d& normal) {
+  auto handle = [&](std::uint64_t key, const std::array<int, 4>& q, const std::array<double, 4>& coefficients,
+                    const Vector3d& normal) {
     double constraint = 0;
     for (int k = 0; k < 4; ++k) constraint += coefficients[size_t(k)] * x[size_t(q[size_t(k)])].dot(normal);
     if (constraint >= 0.5 * target) return;  // crossed and came back, or already resolved
+    if (is_released(key) || overstretched_[size_t(q[0])] || overstretched_[size_t(q[1])] ||
+        overstretched_[size_t(q[2])] || overstretched_[size_t(q[3])])
+      return;
+    collided_now_.push_back(key);
     ++found;
-    if (std::getenv("CONTACT_DEBUG2") && !respond)
-      std::fprintf(stderr, "  pair %d %d %d %d  coef %.3f %.3f %.3f %.3f  C %.2e n %.3f %.3f %.3f\n", q[0], q[1], q[2], q[3],
-                   coefficients[0], coefficients[1], coefficients[2], coefficients[3], constraint, normal.x(), normal.y(), normal.z());
     if (!respond) {
       colliding_.insert(colliding_.end(), q.begin(), q.end());
       return;
@@ -537,7 +667,8 @@ int ContactLayer::detect_collisions(ParticleView& p, bool respond) {
       const Vector3d normal = (b - a).cross(c - a);
       const double length = normal.norm();
       if (length < 1e-16) continue;
-      handle(q, {1, -bary[0], -bary[1], -bary[2]}, sides[r] * normal / length);
+      handle((std::uint64_t(pair.node) << 32) | std::uint32_t(pair.face), q, {1, -bary[0], -bary[1], -bary[2]},
+             sides[r] * normal / length);
       break;
     }
   }
@@ -560,7 +691,8 @@ int ContactLayer::detect_collisions(ParticleView& p, bool respond) {
       const Vector3d normal = (pb - pa).cross(qb - qa);
       const double length = normal.norm();
       if (length < 1e-16) continue;  // parallel edges: the vertex–face tests see this contact
-      handle(q, {-(1 - su[0]), -su[0], 1 - su[1], su[1]}, sides[r] * normal / length);
+      handle((std::uint64_t(1) << 63) | (std::uint64_t(pair.edge_a) << 32) | std::uint32_t(pair.edge_b), q,
+             {-(1 - su[0]), -su[0], 1 - su[1], su[1]}, sides[r] * normal / length);
       break;
     }
   }
@@ -571,7 +703,7 @@ int ContactLayer::detect_collisions(ParticleView& p, bool respond) {
 // Fail-safe (Provot 1997 impact zones; Bridson §7.4, translation only): the nodes of every
 // collision left are merged into zones that move rigidly with their momentum-weighted mean
 // displacement — a zone holding a gripped node moves with the gripper, one holding a node
-// resting on the table stays where the step began. Nodes of one zone keep their relative
+// resting on the table does not move down. Nodes of one zone keep their relative
 // positions, so they cannot collide with each other; new collisions with outside nodes merge
 // zones, and so on until none is left (zones only grow, so this ends).
 void ContactLayer::impact_zones(ParticleView& p) {
@@ -588,6 +720,7 @@ void ContactLayer::impact_zones(ParticleView& p) {
   std::vector<double> mass(n);
   std::vector<char> has_held(n), has_fixed(n);
   std::vector<int> zone_nodes;
+  const Vector3d table_normal = params_.table_to_world.col(2);
   for (int round = 0; round < kMaxZoneRounds; ++round) {
     const int found = detect_collisions(p, false);
     stats_.unresolved = found;
@@ -627,8 +760,11 @@ void ContactLayer::impact_zones(ParticleView& p) {
     for (int i : zone_nodes) {
       const size_t r = size_t(root(i)), ui = size_t(i);
       if (held_[ui]) continue;
-      const Vector3d displacement =
-          has_held[r] ? momentum[r] : has_fixed[r] || mass[r] == 0 ? Vector3d::Zero() : Vector3d(momentum[r] / mass[r]);
+      Vector3d displacement = has_held[r] ? momentum[r] : mass[r] == 0 ? Vector3d::Zero() : Vector3d(momentum[r] / mass[r]);
+      if (has_fixed[r] && !has_held[r]) {  // holds a node lying on the table: not downwards
+        const double down = displacement.dot(table_normal);
+        if (down < 0) displacement -= down * table_normal;
+      }
       const Vector3d moved = p.x_start[ui] + displacement;
       if (moved != p.x[ui]) {
         p.x[ui] = moved;

@@ -7,17 +7,22 @@
 // (docs/simulation.md has the measurements). Both backends share this layer, so the table
 // and the cloth layers behave identically whatever integrates the cloth.
 //
-// Self-collision keeps the cloth free of self-intersections (docs/contact.md):
+// Self-collision (docs/contact.md), in each step after the solver:
 //  1. proximity: node–face and edge–edge pairs closer than the layer distance h at the start
-//     of the step are pushed apart along the start-of-step normal, with cloth–cloth Coulomb
-//     friction (Bridson §7.1–7.2), at most `max_push` per step so deep overlaps relax without
-//     popping;
+//     of the step (or predicted to come closer by its end) are pushed apart along the
+//     start-of-step separation, with cloth–cloth Coulomb friction (Bridson §7.1–7.2), at most
+//     `max_push` deeper than they started so pressed layers relax without popping; these
+//     passes alternate with passes over the cloth's links (set_links), so contact and links
+//     agree when the step ends;
 //  2. continuous collision detection of the step's straight-line motion, vertex–face and
 //     edge–edge, by the roots of the cubic coplanarity condition (Provot 1997, Bridson §6);
 //     each crossing is undone by an inelastic position projection along the collision normal;
-//  3. fail-safe: collisions left after `ccd_iterations` passes are merged into impact zones
-//     that move as one (rigid translation, Provot 1997 / Bridson §7.4), so a step never
-//     creates a crossing. A cloth that starts untangled stays untangled.
+//  3. safety valve: a response that stretches a link beyond 1.5× its rest length is fighting
+//     the cloth (a gripper pull, a tangle): it is undone and the pair released;
+//  4. fail-safe: collisions left after `ccd_iterations` passes are merged into impact zones
+//     that move as one (rigid translation, Provot 1997 / Bridson §7.4);
+//  5. tangle release: a pair colliding in 5 consecutive steps is tangled already and is
+//     ignored for 120 steps, so the links can pull it back.
 #pragma once
 
 #include <Eigen/Core>
@@ -37,9 +42,16 @@ struct ContactParams {
   bool self_collision = true;
   double layer_distance = 0.002;             ///< m: h, the rest distance of two cloth layers
   double cloth_friction = 0.5;               ///< cloth–cloth μ
-  int self_iterations = 2;                   ///< proximity passes over the candidate pairs per step
+  int self_iterations = 4;                   ///< proximity passes per step (each followed by a link pass)
   double max_push = 0.0005;                  ///< m: largest proximity separation per step (0.12 m/s at 240 Hz)
   int ccd_iterations = 6;                    ///< collision passes before impact zones take over
+};
+
+/// A distance constraint of the cloth (Provot 1995), as the backend's link solver sees it.
+struct LinkConstraint {
+  int a = 0, b = 0;
+  double rest_length = 0.0;  ///< m
+  double stiffness = 1.0;    ///< in (0, 1]: fraction of the violation one projection removes
 };
 
 /// Node positions at the start and end of a step, velocities, inverse masses (0 = held).
@@ -57,6 +69,7 @@ struct ContactStats {
   int impact_zone_rounds = 0;     ///< fail-safe rounds (0: the CCD passes sufficed)
   int impact_zone_nodes = 0;      ///< nodes moved rigidly by the fail-safe
   int unresolved = 0;             ///< collisions still present after the fail-safe (should be 0)
+  int released_pairs = 0;         ///< pairs currently released as tangled
 };
 
 class ContactLayer {
@@ -70,6 +83,10 @@ class ContactLayer {
   /// velocity to the step displacement: v = scale · (x − x_start) / dt (Bullet: 1 − kDP).
   void apply(ParticleView particles, double dt, double velocity_scale);
 
+  /// The cloth's links; with them, the self-collision passes alternate with link passes
+  /// (Bullet backend: the same links its solver projects). Without, contact passes only.
+  void set_links(std::vector<LinkConstraint> links);
+
   const ContactParams& params() const { return params_; }
   const ContactStats& last_stats() const { return stats_; }
 
@@ -82,11 +99,19 @@ class ContactLayer {
   };
   bool candidates_stale(const ParticleView& p) const;
   void find_candidate_pairs(const ParticleView& p);
+  void build_proximity(const ParticleView& p);
   void resolve_proximity(ParticleView& p);
+  void solve_links(ParticleView& p);
   /// One CCD pass over the candidates; `respond`: undo each collision found, else only
   /// collect the nodes of colliding pairs in `colliding_`. Returns the number found.
   int detect_collisions(ParticleView& p, bool respond);
   void impact_zones(ParticleView& p);
+  bool is_released(std::uint64_t key) const;
+  void mark_overstretched(const ParticleView& p);
+  bool any_overstretched(const int* nodes) const;
+  void release_overstretched(ParticleView& p);
+  std::array<int, 4> pair_nodes(std::uint64_t key) const;
+  void update_tangles();
   void resolve_table_contact(ParticleView& p, double dt);
   /// Mass-weighted projection making Σ coefficient_k · x_k · direction ≥ target.
   /// `friction`: also limit the pair's tangential slip (cloth–cloth Coulomb friction).
@@ -97,6 +122,7 @@ class ContactLayer {
   std::vector<std::array<int, 3>> faces_;
   std::vector<std::array<int, 2>> edges_;  // unique triangle edges, (low, high), sorted
   std::vector<Eigen::Vector3d> rest_;
+  std::vector<LinkConstraint> links_;
   double cell_size_;
   ContactParams params_;
   ContactStats stats_;
@@ -109,20 +135,23 @@ class ContactLayer {
   std::vector<Eigen::Vector3d> list_positions_;
   double list_slack_ = 0.0;
   std::vector<EdgeEdge> edge_edges_;
-  struct NearNodeFace {
-    NodeFace pair;
-    double start_distance;
+  /// A proximity constraint Σ coefficients_k · x_k · direction ≥ target (node–face: node,
+  /// then the face's vertices with −barycentric weights; edge–edge: −(1−s), −s, 1−u, u).
+  struct Constraint {
+    std::array<int, 4> nodes;
+    std::array<double, 4> coefficients;
+    Eigen::Vector3d direction;
+    double target;
   };
-  struct NearEdgeEdge {
-    EdgeEdge pair;
-    double start_distance;
-  };
-  std::vector<NearNodeFace> near_node_faces_;  // candidates closer than h at the start or now
-  std::vector<NearEdgeEdge> near_edge_edges_;
-  std::vector<Eigen::Vector3d> before_proximity_;
+  std::vector<Constraint> proximity_;
+  std::vector<Eigen::Vector3d> before_collisions_;
   std::vector<double> weight_, sweep_;  // inverse masses in the self-collision passes
-  std::vector<char> touched_, on_table_, held_, dirty_, dirty_next_, in_zone_, active_;
+  std::vector<char> touched_, on_table_, held_, dirty_, dirty_next_, in_zone_, active_, overstretched_;
   std::vector<int> colliding_, zone_parent_;
+  // pair keys (node << 32 | face; 1 << 63 | edge << 32 | edge), sorted
+  std::vector<std::uint64_t> collided_now_;
+  std::vector<std::pair<std::uint64_t, int>> collision_streak_;  // key, consecutive steps
+  std::vector<std::pair<std::uint64_t, int>> released_;          // key, steps left
 };
 
 }  // namespace clothloop::sim_detail

@@ -105,8 +105,8 @@ TEST_F(SmallClothEpisode, EveryIterationIsLoggedWithTheSchemaOfDesign) {
 
 TEST(RunCommand, WritesEveryPromisedFileAndADecodableVideo) {
   const auto dir = scratch_dir();
-  write_text(dir / "small.yaml", "cloth: {resolution: [12, 12], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0}\n"
-                                 "crumple: {drops: 1}\nplanner: {max_iterations: 2}\n");
+  write_text(dir / "small.yaml", "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0, seed: 5}\n"
+                                 "crumple: {drops: 2, lift_height: [0.3, 0.4]}\nplanner: {max_iterations: 2}\n");
   const auto result = run_clothloop("run --scene " + (dir / "small.yaml").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(result.exit_code, 0) << result.output;
   for (const char* file : {"crumpled.ply", "final.ply", "log.jsonl", "summary.json", "flatness.png", "report.md",

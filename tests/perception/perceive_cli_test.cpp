@@ -32,6 +32,13 @@ fs::path scratch_dir() {
   return dir;
 }
 
+// Built with append: GCC 12 warns falsely (-Wrestrict) on "'" + std::string.
+std::string quoted(const fs::path& path) {
+  std::string text(1, '\'');
+  text.append(path.string()).push_back('\'');
+  return text;
+}
+
 struct CommandRun {
   int code = -1;
   std::string output;  // stdout + stderr
@@ -42,7 +49,8 @@ CommandRun perceive(const std::string& arguments) {
   const fs::path exe = CLOTHLOOP_EXE;
   if (!fs::exists(exe)) return {-2, "clothloop not built: " + exe.string()};
   const fs::path log = scratch_dir() / "output.txt";
-  const std::string command = "'" + exe.string() + "' perceive " + arguments + " > '" + log.string() + "' 2>&1";
+  std::string command = quoted(exe);
+  command.append(" perceive ").append(arguments).append(" > ").append(quoted(log)).append(" 2>&1");
   const int status = std::system(command.c_str());
   std::ifstream in(log);
   std::stringstream text;
@@ -59,29 +67,31 @@ nlohmann::json read_json(const fs::path& path) {
   return nlohmann::json::parse(in);
 }
 
-std::string quoted(const fs::path& path) { return "'" + path.string() + "'"; }
-
 const fs::path kReal = fs::path(SHARED_DIR) / "data" / "real";
 
 TEST(PerceiveCommand, RealKinectImagesGiveJsonAndOverlay) {
   for (const char* name : {"cloD00023.png", "cloD02321.png"}) {
+    for (const std::string method : {"clustering", "geometry"}) {
+    SCOPED_TRACE(method);
     SCOPED_TRACE(name);
     const fs::path out = scratch_dir() / (std::string(name) + ".json");
     const fs::path overlay = scratch_dir() / (std::string(name) + ".overlay.png");
     fs::remove(out), fs::remove(overlay);
-    RUN_OR_SKIP(run, "--depth " + quoted(kReal / name) + " --out " + quoted(out) + " --overlay " + quoted(overlay));
+    RUN_OR_SKIP(run, "--depth " + quoted(kReal / name) + " --method " + method + " --out " + quoted(out) +
+                         " --overlay " + quoted(overlay));
     ASSERT_EQ(run.code, 0) << run.output;
     const nlohmann::json j = read_json(out);
-    EXPECT_EQ(j["method"], "clustering");
+    EXPECT_EQ(j["method"], method);
+    const bool geometry = method == "geometry";
     EXPECT_TRUE(j["table"]["fitted"].get<bool>());
     EXPECT_GT(j["table"]["inlier_pixels"].get<int>(), j["table"]["valid_pixels"].get<int>() / 2);
     EXPECT_GT(j["cloth_area_px"].get<int>(), 20000);
-    EXPECT_TRUE(j["flatness"]["local"].is_null());
+    EXPECT_EQ(j["flatness"]["local"].is_null(), !geometry);  // local wrinkledness is geometry's
     EXPECT_TRUE(j["flatness"]["global"]["normalised"].is_null());
     ASSERT_GE(j["wrinkles"].size(), 1u);
     for (size_t i = 0; i < j["wrinkles"].size(); ++i) {
       EXPECT_EQ(j["wrinkles"][i]["rank"].get<int>(), int(i) + 1);
-      EXPECT_TRUE(j["wrinkles"][i]["height_mm"].is_null());
+      EXPECT_EQ(j["wrinkles"][i]["height_mm"].is_null(), !geometry);  // clustering measures no height
       if (i > 0) {
       EXPECT_LE(j["wrinkles"][i]["score"].get<double>(), j["wrinkles"][i - 1]["score"].get<double>());
     }
@@ -90,6 +100,7 @@ TEST(PerceiveCommand, RealKinectImagesGiveJsonAndOverlay) {
     ASSERT_FALSE(image.empty());
     EXPECT_EQ(image.cols, 640);
     EXPECT_EQ(image.rows, 480);
+    }
   }
 }
 
@@ -180,7 +191,6 @@ TEST(BadInput, PerceiveExitsWithCode2AndAMessage) {
       {"--depth " + quoted(scratch_dir() / "absent.png") + out, "not found"},
       {"--depth " + real + " --camera " + quoted(bad.camera_missing_fx) + out, "'fx'"},
       {"--depth " + real + " --camera " + quoted(bad.small_camera) + out, "320x240"},
-      {"--depth " + real + " --method geometry" + out, "geometry"},
       {"--depth " + real + " --method magic" + out, "magic"},
       {"--depth " + real + " --calibration " + quoted(scratch_dir() / "absent.json") + out, "absent.json"},
   };

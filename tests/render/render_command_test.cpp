@@ -55,7 +55,8 @@ TEST_F(RenderCommand, WritesDepthCameraColourMaskAndCloud) {
   ASSERT_EQ(run("--state flat.obj --depth out/d.png --rgb out/c.png --mask out/m.png --cloud out/p.ply --noise none"), 0);
   const cv::Mat1f depth = read_depth_image(dir_ / "out/d.png");
   ASSERT_EQ(depth.size(), cv::Size(640, 480));  // the default scene's camera
-  EXPECT_FLOAT_EQ(depth(240, 320), 0.980f);      // 1 m camera, cloth 20 mm up: 980 mm
+  // 1 m camera, cloth mid-surface 20 mm up, its top half the 2 mm thickness higher: 979 mm.
+  EXPECT_FLOAT_EQ(depth(240, 320), 0.979f);
   EXPECT_FLOAT_EQ(depth(10, 320), 1.000f);       // the table top
   const Camera camera = read_camera_yaml(dir_ / "out/d.yaml");
   EXPECT_DOUBLE_EQ(camera.camera_to_world.translation().z(), 1.0);
@@ -67,7 +68,7 @@ TEST_F(RenderCommand, UsesTheCameraFile) {
   ASSERT_EQ(run("--state flat.obj --camera cam.yaml --depth d.tif"), 0);
   const cv::Mat1f depth = read_depth_image(dir_ / "d.tif");
   ASSERT_EQ(depth.size(), cv::Size(160, 120));
-  EXPECT_NEAR(depth(60, 80), 0.48f, 1e-5);
+  EXPECT_NEAR(depth(60, 80), 0.479f, 1e-5);  // 0.5 m camera, the cloth's top 21 mm up
 }
 
 TEST_F(RenderCommand, KinectNoiseIsSeeded) {

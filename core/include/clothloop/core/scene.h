@@ -19,7 +19,7 @@ struct ClothParams {
   double thickness = 0.002;              ///< contact thickness (m): rest height on the table, layer gap
   double stretch = 1.0;                  ///< structural stiffness in (0, 1] (Bullet kLST)
   double shear = 0.9;                    ///< shear-link stiffness in (0, 1]
-  double bend = 0.2;                     ///< bending-link stiffness in [0, 1]
+  double bend = 0.05;                    ///< bending-link stiffness in [0, 1]
   double damping = 1.0;                  ///< velocity damping rate (1/s): v decays as exp(−damping·t)
   double friction = 0.5;                 ///< cloth–cloth Coulomb μ (self-collision)
   bool self_collision = true;
@@ -37,10 +37,10 @@ struct SimParams {
   std::string backend = "bullet";     ///< bullet | massspring
   std::string contact = "coulomb";    ///< coulomb (clothloop's contact layer) | bullet (Bullet's own)
   double timestep = 1.0 / 240.0;      ///< s
-  int solver_iterations = 20;         ///< Bullet position iterations per step
+  int solver_iterations = 30;         ///< Bullet position iterations per step
   double settle_speed = 0.005;        ///< m/s: settled when every node is slower than this...
   double settle_window = 0.1;         ///< ...for this long (s)
-  double settle_max_time = 3.0;       ///< s: give up settling after this
+  double settle_max_time = 2.0;       ///< s: give up settling after this
   std::uint64_t seed = 1;
 };
 

@@ -1,0 +1,164 @@
+// `clothloop bench`: every method from the same stored initial states (paper §4), episodes in
+// parallel processes, resumable, then the paper's tables and Figure-6-style plots.
+#include <spawn.h>
+#include <spdlog/spdlog.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <numeric>
+
+#include "app/benchmark_tables.h"
+#include "app/calibration_io.h"
+#include "app/commands.h"
+#include "app/common_options.h"
+#include "app/plots.h"
+#include "clothloop/core/errors.h"
+#include "clothloop/core/files.h"
+
+extern char** environ;
+
+namespace clothloop::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Episode {
+  std::string method, experiment;  // experiment = state file stem (exp1 …)
+  fs::path state, out;
+};
+
+std::vector<std::string> split(const std::string& text, char separator) {
+  std::vector<std::string> parts;
+  std::string part;
+  for (char c : text) {
+    if (c == separator) {
+      if (!part.empty()) parts.push_back(part);
+      part.clear();
+    } else {
+      part += c;
+    }
+  }
+  if (!part.empty()) parts.push_back(part);
+  return parts;
+}
+
+/// Starts `clothloop flatten` for one episode in its own process (episodes run in separate
+/// processes: Bullet soft bodies are not thread-safe, and a fresh process is bit-exact).
+pid_t start_episode(const Episode& e, const fs::path& scene, const fs::path& calibration) {
+  fs::remove_all(e.out);  // an unfinished earlier attempt
+  const std::string exe = fs::read_symlink("/proc/self/exe").string();
+  std::vector<std::string> args{exe, "--quiet", "flatten", "--scene", scene.string(), "--state", e.state.string(),
+                                "--method", e.method, "--out", e.out.string()};
+  if (!calibration.empty()) args.insert(args.end(), {"--calibration", calibration.string()});
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
+    throw std::runtime_error("cannot start " + exe);
+  return pid;
+}
+
+void show_progress(size_t done, size_t total, bool terminal) {
+  if (terminal) {
+    const int width = 30, filled = int(width * done / std::max<size_t>(total, 1));
+    fprintf(stderr, "\r[%s%s] %zu/%zu episodes", std::string(size_t(filled), '#').c_str(),
+            std::string(size_t(width - filled), '.').c_str(), done, total);
+    if (done == total) fprintf(stderr, "\n");
+  }
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app, const GlobalOptions& global) {
+  auto* cmd = app.add_subcommand("bench", "Run every method on the benchmark's stored initial states (resumable) "
+                                          "and write the paper's tables and plots");
+  auto suite = std::make_shared<std::string>("scenes/benchmark");
+  auto methods = std::make_shared<std::string>("geometry,clustering");
+  auto jobs = std::make_shared<int>(int(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN))));
+  auto out = std::make_shared<std::string>();
+  auto calibration_drops = std::make_shared<int>(20);
+  cmd->add_option("--calibration-drops", *calibration_drops,
+                  "Grasp-and-drops when the suite has no scene.calibration.json")->capture_default_str()->check(CLI::Range(1, 100));
+  cmd->add_option("--suite", *suite, "Folder with scene.yaml, its calibration and the exp*.ply states")->capture_default_str();
+  cmd->add_option("--methods", *methods, "Comma-separated methods")->capture_default_str();
+  cmd->add_option("--jobs", *jobs, "Episodes in parallel (default: one per core)")->check(CLI::Range(1, 64));
+  cmd->add_option("--out", *out, "Output folder")->required();
+  cmd->callback([=, &global] {
+    configure_logging(global);
+    const fs::path suite_dir = *suite, out_dir = *out;
+    const fs::path scene = suite_dir / "scene.yaml";
+    if (!fs::exists(scene)) throw InputError(scene.string() + ": benchmark scene not found");
+    // The suite's calibration, or one made now (and kept with the results, so a resumed run
+    // normalises the same way).
+    fs::path calibration = suite_dir / "scene.calibration.json";
+    if (!fs::exists(calibration)) {
+      calibration = out_dir / "calibration.json";
+      if (!fs::exists(calibration)) {
+        spdlog::info("bench: the suite is not calibrated; calibrating with {} grasp-and-drops", *calibration_drops);
+        write_calibration(calibration, calibrate(load_scene(scene), *calibration_drops));
+      }
+    }
+    std::vector<fs::path> states;
+    for (const auto& entry : fs::directory_iterator(suite_dir))
+      if (entry.path().extension() == ".ply" && entry.path().stem().string().rfind("exp", 0) == 0) states.push_back(entry.path());
+    std::sort(states.begin(), states.end(), [](const fs::path& a, const fs::path& b) {
+      return std::stoi(a.stem().string().substr(3)) < std::stoi(b.stem().string().substr(3));
+    });
+    if (states.empty()) throw InputError(suite_dir.string() + ": no exp*.ply initial states");
+    const auto method_list = split(*methods, ',');
+    for (const auto& m : method_list)
+      if (m != "geometry" && m != "clustering" && m != "random" && m != "corner")
+        throw InputError("--methods: unknown method '" + m + "'");
+
+    // Finished episodes (summary.json, written last and atomically) are kept and skipped.
+    std::deque<Episode> pending;
+    std::vector<Episode> all;
+    for (const auto& m : method_list)
+      for (const auto& s : states) {
+        Episode e{m, s.stem().string(), s, out_dir / "episodes" / m / s.stem().string()};
+        all.push_back(e);
+        if (!fs::exists(e.out / "summary.json")) pending.push_back(e);
+      }
+    const size_t total = all.size();
+    size_t done = total - pending.size();
+    spdlog::info("bench: {} episodes, {} already finished, {} jobs", total, done, *jobs);
+    const bool terminal = isatty(STDERR_FILENO) && !global.quiet;
+    const auto start = std::chrono::steady_clock::now();
+    std::map<pid_t, Episode> running;
+    int failures = 0;
+    show_progress(done, total, terminal);
+    while (!pending.empty() || !running.empty()) {
+      while (!pending.empty() && int(running.size()) < *jobs) {
+        running[start_episode(pending.front(), scene, calibration)] = pending.front();
+        pending.pop_front();
+      }
+      int status = 0;
+      const pid_t pid = waitpid(-1, &status, 0);
+      if (pid < 0) break;
+      const auto it = running.find(pid);
+      if (it == running.end()) continue;
+      if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        ++failures;
+        spdlog::error("episode {} / {} failed (exit {})", it->second.method, it->second.experiment,
+                      WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+      }
+      running.erase(it);
+      show_progress(++done, total, terminal);
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (failures > 0) throw std::runtime_error(std::to_string(failures) + " episodes failed; rerun to retry them");
+
+    std::vector<BenchmarkEpisode> results;
+    for (const auto& e : all) results.push_back(read_benchmark_episode(e.method, e.experiment, e.out));
+    write_benchmark_outputs(out_dir, results, method_list, wall);
+    spdlog::info("bench: finished in {:.0f} s; tables and plots in {}", wall, out_dir.string());
+  });
+}
+
+}  // namespace clothloop::app

@@ -1,0 +1,35 @@
+// The benchmark's measures (paper §4.3, Tables 1–2) and its output files.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace clothloop::app {
+
+/// One finished episode of the benchmark, read back from its log.
+struct BenchmarkEpisode {
+  std::string method, experiment;
+  std::vector<double> global, local, coverage;  ///< normalised (%) per iteration; NaN = none
+  std::vector<double> wall_per_iteration_s;
+};
+
+BenchmarkEpisode read_benchmark_episode(const std::string& method, const std::string& experiment,
+                                        const std::filesystem::path& episode_dir);
+
+/// Reached number of iterations: the first iteration whose value is ≥ `level` %; nothing
+/// if never (censored: reported as the episode's length with a "+").
+std::optional<int> rni(const std::vector<double>& values, double level = 50.0);
+
+/// Stability (Table 2): standard deviation of the per-iteration differences of the values.
+double stability(const std::vector<double>& values);
+
+double highest(const std::vector<double>& values);
+
+/// Writes table1 (RNI), table2 (stability), highest (CSV and Markdown), one Figure-6-style
+/// plot per experiment, and report.md beside the paper's figures, into `out_dir`.
+void write_benchmark_outputs(const std::filesystem::path& out_dir, const std::vector<BenchmarkEpisode>& episodes,
+                             const std::vector<std::string>& methods, double wall_s);
+
+}  // namespace clothloop::app

@@ -1,0 +1,56 @@
+// Simulator speed: ms per step of the 40 × 40 default cloth with friction and self-collision,
+// and wall time to settle after a typical pull. Reported in docs/performance.md.
+#include <benchmark/benchmark.h>
+
+#include "clothloop/sim/simulator.h"
+
+namespace clothloop {
+namespace {
+
+/// The default cloth after one grasp-and-drop: layers touching, so self-collision works.
+const ClothState& crumpled_cloth() {
+  static const ClothState state = [] {
+    const Scene scene = default_scene();
+    auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+    crumple(*sim, scene, 1, 3);
+    return sim->state();
+  }();
+  return state;
+}
+
+void BM_StepCrumpled40x40(benchmark::State& bench) {
+  const Scene scene = default_scene();
+  auto sim = make_simulator(scene, crumpled_cloth());
+  for (auto _ : bench) sim->step();
+  bench.SetLabel("ms/step: see real_time");
+}
+BENCHMARK(BM_StepCrumpled40x40)->Unit(benchmark::kMillisecond)->Iterations(480);
+
+void BM_StepFlat40x40(benchmark::State& bench) {
+  const Scene scene = default_scene();
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+  for (auto _ : bench) sim->step();
+}
+BENCHMARK(BM_StepFlat40x40)->Unit(benchmark::kMillisecond)->Iterations(480);
+
+/// A planner-sized pull (8 cm drag of a border point, 5 cm lift) on the crumpled cloth, then
+/// settling: the simulation part of one flattening iteration.
+void BM_PullAndSettle40x40(benchmark::State& bench) {
+  const Scene scene = default_scene();
+  double settle_sim_s = 0;
+  for (auto _ : bench) {
+    bench.PauseTiming();
+    auto sim = make_simulator(scene, crumpled_cloth());
+    const Eigen::Vector2d grasp = crumpled_cloth().mesh.positions[0].head<2>();
+    bench.ResumeTiming();
+    execute_drag(*sim, scene.gripper, scene.cloth.thickness, grasp, scene.gripper.lift_height, {-0.08, 0});
+    settle_sim_s = settle(*sim, scene.sim).duration_s;
+  }
+  bench.counters["settle_sim_s"] = settle_sim_s;
+}
+BENCHMARK(BM_PullAndSettle40x40)->Unit(benchmark::kSecond)->Iterations(3);
+
+}  // namespace
+}  // namespace clothloop
+
+BENCHMARK_MAIN();
