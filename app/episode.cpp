@@ -8,6 +8,7 @@
 #include "app/plots.h"
 #include "app/scene_camera.h"
 #include "clothloop/core/depth_image.h"
+#include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
 #include "clothloop/perception/clustering.h"
 #include "clothloop/perception/flatness.h"
@@ -140,6 +141,21 @@ class EpisodeVideo {
   cv::Mat3b overlay_;
 };
 
+/// The drag distance shortened so the gripper stops 2 cm inside the table top: like a robot at
+/// a real table, the executor never pulls the cloth off it (the planner does not know the
+/// table's extent; it sees only the depth image).
+double distance_on_table(const Scene& scene, const Eigen::Vector2d& from, const Eigen::Vector2d& direction,
+                         double distance) {
+  constexpr double kMargin = 0.02;
+  double allowed = distance;
+  for (int axis = 0; axis < 2; ++axis) {
+    const double half = scene.table.size[size_t(axis)] / 2 - kMargin;
+    if (direction[axis] > 1e-12) allowed = std::min(allowed, (half - from[axis]) / direction[axis]);
+    if (direction[axis] < -1e-12) allowed = std::min(allowed, (-half - from[axis]) / direction[axis]);
+  }
+  return std::max(0.0, allowed);
+}
+
 std::string iteration_name(const char* stem, int iteration, const char* extension) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, "%s_%03d%s", stem, iteration, extension);
@@ -174,6 +190,7 @@ EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const E
   }
 
   EpisodeResult result;
+  double failed_at_time = -1;  // simulated time of a pull that failed (the simulator restarts)
   for (int iteration = 0;; ++iteration) {
     nlohmann::json wall;
     double render_s = 0;
@@ -214,23 +231,38 @@ EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const E
                             {"wrinkles", o.wrinkles.size()},
                             {"action", action ? action_json(*action, scene.planner.mode) : nlohmann::json()}};
     if (action) {
-      t = Clock::now();
-      if (scene.planner.mode == "force") {
-        const Eigen::Vector3d force(action->force * action->direction.x(), action->force * action->direction.y(), 0);
-        execute_force(*sim, scene.gripper, scene.cloth.thickness, action->grasp_xy, force,
-                      scene.gripper.force_duration, record);
-      } else {
-        execute_drag(*sim, scene.gripper, scene.cloth.thickness, action->grasp_xy, scene.gripper.lift_height,
-                     action->distance * action->direction, record);
+      // A pull that tears the simulated cloth (SimulationError) ends the episode: the state
+      // before it is restored, so everything written stays valid, and the log says why.
+      const ClothState before = sim->state();
+      const double time_before = sim->time();
+      try {
+        t = Clock::now();
+        if (scene.planner.mode == "force") {
+          const Eigen::Vector3d force(action->force * action->direction.x(), action->force * action->direction.y(), 0);
+          execute_force(*sim, scene.gripper, scene.cloth.thickness, action->grasp_xy, force,
+                        scene.gripper.force_duration, record);
+        } else {
+          const double distance = distance_on_table(scene, action->grasp_xy, action->direction, action->distance);
+          entry["drag_distance_m"] = distance;
+          execute_drag(*sim, scene.gripper, scene.cloth.thickness, action->grasp_xy, scene.gripper.lift_height,
+                       distance * action->direction, record);
+        }
+        wall["execute"] = seconds_since(t);
+        t = Clock::now();
+        const SettleResult settled = settle(*sim, scene.sim, record);
+        wall["settle"] = seconds_since(t);
+        entry["settled"] = settled.settled;
+        ++result.actions;
+      } catch (const SimulationError& e) {
+        sim = make_simulator(scene, before);
+        failed_at_time = time_before;
+        result.halt_reason = std::string("simulation failed: ") + e.what();
+        entry["error"] = e.what();
+        spdlog::warn("iteration {}: {}; the episode ends with the state before this action", iteration, e.what());
+        action.reset();
       }
-      wall["execute"] = seconds_since(t);
-      t = Clock::now();
-      const SettleResult settled = settle(*sim, scene.sim, record);
-      wall["settle"] = seconds_since(t);
-      entry["settled"] = settled.settled;
-      ++result.actions;
     }
-    entry["sim_time_s"] = sim->time();
+    entry["sim_time_s"] = failed_at_time >= 0 ? failed_at_time : sim->time();
     entry["wall_s"] = wall;
     result.log.push_back(entry);
     write_log(options.out_dir / "log.jsonl", result.log);
@@ -243,7 +275,7 @@ EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const E
   }
   if (video) video->finish();
   save_state(options.out_dir / "final.ply", sim->state());
-  result.sim_time_s = sim->time();
+  result.sim_time_s = failed_at_time >= 0 ? failed_at_time : sim->time();
   result.wall_s = seconds_since(episode_start);
   write_flatness_plot(options.out_dir / "flatness.png", result.log, "flattening with " + options.method);
   write_file_atomically(options.out_dir / "summary.json", episode_summary(scene, options, result).dump(2) + "\n");

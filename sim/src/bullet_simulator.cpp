@@ -52,6 +52,7 @@ class BulletClothSimulator final : public ClothSimulator {
   // scratch
   std::vector<Eigen::Vector3d> x_, x_start_, v_;
   std::vector<double> inverse_mass_;
+  std::vector<char> exempt_;  // nodes released from self-collision this step
 
   std::unique_ptr<btSoftBodyRigidBodyCollisionConfiguration> collision_config_;
   std::unique_ptr<btCollisionDispatcher> dispatcher_;
@@ -167,14 +168,6 @@ void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& ini
   contact_ = std::make_unique<ContactLayer>(initial.mesh.faces, rest_positions(initial),
                                             typical_edge_length(initial, links_), contact);
   // The contact layer alternates its self-collision passes with passes over these links.
-  std::vector<LinkConstraint> contact_links;
-  for (const Link& link : links_) {
-    const double k = link.kind == LinkKind::kStructural ? scene.cloth.stretch
-                     : link.kind == LinkKind::kShear    ? scene.cloth.shear
-                                                        : scene.cloth.bend;
-    if (k > 0) contact_links.push_back({link.a, link.b, link.rest_length, k});
-  }
-  contact_->set_links(std::move(contact_links));
 
   x_.resize(n);
   x_start_.resize(n);
@@ -197,7 +190,8 @@ void BulletClothSimulator::step() {
     x_[size_t(i)] = from_bt(nodes[i].m_x);
     v_[size_t(i)] = from_bt(nodes[i].m_v);
   }
-  contact_->apply({x_, x_start_, v_, inverse_mass_}, dt_, damping_factor_);
+  mark_overstretched(x_, links_, kSelfCollisionReleaseStretch, exempt_);
+  contact_->apply({x_, x_start_, v_, inverse_mass_, &exempt_}, dt_, damping_factor_);
   for (int i : held_) x_[size_t(i)] = x_start_[size_t(i)] + held_displacement_;  // exactly where put
   for (int i = 0; i < n; ++i) {
     nodes[i].m_x = to_bt(x_[size_t(i)]);

@@ -26,6 +26,16 @@ void check_strain(const std::vector<Eigen::Vector3d>& x, const std::vector<Link>
   }
 }
 
+void mark_overstretched(const std::vector<Eigen::Vector3d>& x, const std::vector<Link>& links, double stretch,
+                        std::vector<char>& marked) {
+  marked.assign(x.size(), 0);
+  for (const Link& link : links) {
+    if (link.kind != LinkKind::kStructural) continue;
+    const double limit = stretch * link.rest_length;
+    if ((x[size_t(link.a)] - x[size_t(link.b)]).squaredNorm() > limit * limit) marked[size_t(link.a)] = marked[size_t(link.b)] = 1;
+  }
+}
+
 double typical_edge_length(const ClothState& state, const std::vector<Link>& links) {
   std::vector<double> lengths;
   for (const Link& link : links)

@@ -17,7 +17,7 @@ using testing::write_text;
 
 constexpr const char* kSmallScene =
     "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\n"
-    "sim: {settle_max_time: 1.5}\n"
+    "sim: {settle_max_time: 1.5, seed: 3}\n"
     "crumple: {lift_height: [0.3, 0.4]}\n"
     "planner: {max_iterations: 5}\n";
 
@@ -68,7 +68,6 @@ TEST_F(SmallClothEpisode, FiveGeometryIterationsFlattenTheClothAndBeatDoingNothi
   const auto idle_state = (*dir_ / "idle.ply").string();
   ASSERT_EQ(run_clothloop("simulate --scene " + scene() + " --state " + state() + " --time " +
                           std::to_string(sim_time) + " --out " + idle_state).exit_code, 0);
-  write_text(*dir_ / "idle.yaml", std::string(kSmallScene) + "");
   const auto idle_out = *dir_ / "idle";
   ASSERT_EQ(run_clothloop("flatten --scene " + scene() + " --state " + idle_state + " --out " + idle_out.string() +
                           " --method geometry").exit_code, 0);
