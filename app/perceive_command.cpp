@@ -85,6 +85,7 @@ void perceive(const PerceiveOptions& options) {
   std::vector<Wrinkle> wrinkles;
   std::optional<double> local_wrinkledness;  // geometry only: sum of its wrinkle scores
   nlohmann::json parameters;
+  cv::Mat3b geometry_view;  // geometry only: shape-index colours, contours, ridges, triplets
   if (options.method == "clustering") {
     const ClusteringParams params;
     const ClusteringResult result = analyse_clustering(map, params);
@@ -105,6 +106,7 @@ void perceive(const PerceiveOptions& options) {
     const GeometryResult result = analyse_geometry(map, params);
     wrinkles = result.wrinkles;
     local_wrinkledness = result.local_wrinkledness;
+    geometry_view = draw_geometry(result);
     parameters = {{"parameter_set", map.plane_fitted ? "kinect" : "default"},
                   {"patch_size_px", params.patch_size_px},
                   {"tilings", params.tilings},
@@ -131,7 +133,8 @@ void perceive(const PerceiveOptions& options) {
   write_file_atomically(options.out, out.dump(2) + "\n");
 
   if (!options.overlay.empty()) {
-    cv::Mat3b image = depth_colour_map(depth);
+    // Geometry: its shape-topology view; clustering: the depth colour map. Ranked curves on top.
+    cv::Mat3b image = geometry_view.empty() ? depth_colour_map(depth) : geometry_view.clone();
     char caption[160];
     std::snprintf(caption, sizeof caption, "%s: %zu wrinkles, global wrinkledness %.3f, coverage %.2f",
                   options.method.c_str(), wrinkles.size(), flatness.global.raw, flatness.coverage.raw);
