@@ -37,7 +37,7 @@ void write_table(const std::filesystem::path& stem, const std::vector<std::strin
   std::string csv, md = "|";
   for (size_t k = 0; k < header.size(); ++k) csv += (k ? "," : "") + header[k], md += " " + header[k] + " |";
   csv += "\n";
-  md += "\n|" + std::string() ;
+  md += "\n|";
   for (size_t k = 0; k < header.size(); ++k) md += "---|";
   md += "\n";
   for (const auto& row : rows) {

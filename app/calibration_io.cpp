@@ -1,10 +1,8 @@
 #include "app/calibration_io.h"
 
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include "app/scene_camera.h"
-#include "clothloop/core/files.h"
 #include "clothloop/perception/flatness.h"
 #include "clothloop/perception/geometry.h"
 #include "clothloop/perception/height_map.h"
@@ -43,12 +41,7 @@ Calibration calibration_for(const std::filesystem::path& scene_path, const std::
   }
   const std::string embedded(kDefaultCalibrationJson);
   if (embedded.find('{') == std::string::npos) return {};
-  const auto temporary = std::filesystem::temp_directory_path() / ("clothloop_default_calibration_" +
-                                                                   std::to_string(::getpid()) + ".json");
-  write_file_atomically(temporary, embedded);
-  Calibration calibration = read_calibration(temporary);
-  std::filesystem::remove(temporary);
-  return calibration;
+  return parse_calibration(embedded, "<embedded scenes/default.calibration.json>");
 }
 
 Calibration calibrate(const Scene& scene, int drops) {

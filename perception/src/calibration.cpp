@@ -49,10 +49,13 @@ double normalise(double value, double min, double max) {
 }
 
 Calibration read_calibration(const std::filesystem::path& path) {
-  const std::string file = path.string();
+  return parse_calibration(read_file(path), path.string());
+}
+
+Calibration parse_calibration(const std::string& text, const std::string& file) {
   nlohmann::json root;
   try {
-    root = nlohmann::json::parse(read_file(path));
+    root = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(file + ": malformed calibration JSON (byte " + std::to_string(e.byte) + ")");
   }

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <string>
 
 namespace clothloop {
 
@@ -31,6 +32,9 @@ double normalise(double value, double min, double max);
 /// {"global": {"min": 0.0, "max": 3.0}, "local": {...}, "coverage": {...}, "flat_area_m2": 0.25}
 /// (every key optional, a range may be null). Throws InputError naming the file and the field.
 Calibration read_calibration(const std::filesystem::path& path);
+
+/// The same from JSON text; `source` names it in error messages.
+Calibration parse_calibration(const std::string& text, const std::string& source);
 
 /// Writes calibration JSON atomically.
 void write_calibration(const std::filesystem::path& path, const Calibration& calibration);
