@@ -1,5 +1,6 @@
 // The closed loop as users run it: flattening episodes, the main job's files, bad input.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -36,7 +37,8 @@ double normalised_global(const nlohmann::json& record) {
 class SmallClothEpisode : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::filesystem::path(std::filesystem::temp_directory_path() / "clothloop_tests" / "small_episode");
+    dir_ = new std::filesystem::path(std::filesystem::temp_directory_path() / "clothloop_tests" /
+                                     ("small_episode_" + std::to_string(::getpid())));
     std::filesystem::remove_all(*dir_);
     std::filesystem::create_directories(*dir_);
     write_text(*dir_ / "small.yaml", kSmallScene);

@@ -1,5 +1,6 @@
 // The pinhole camera: projection and back-projection are inverses; the YAML round-trips.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -29,7 +30,7 @@ TEST(Camera, BackProjectionInvertsProjection) {
 }
 
 TEST(Camera, YamlRoundTripAndMissingField) {
-  const auto dir = std::filesystem::temp_directory_path() / "clothloop_camera_test";
+  const auto dir = std::filesystem::temp_directory_path() / ("clothloop_camera_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const Camera camera = Camera::looking_down(0.9, 320, 240, 300, 310, 0.1, 0.2);
   write_camera_yaml(dir / "cam.yaml", camera);

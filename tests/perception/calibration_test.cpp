@@ -1,6 +1,7 @@
 // Calibration of the flatness indexes: normalisation and JSON I/O.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -12,7 +13,7 @@ namespace clothloop {
 namespace {
 
 std::filesystem::path scratch(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / "clothloop_perception_tests";
+  const auto dir = std::filesystem::temp_directory_path() / ("clothloop_perception_tests_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   return dir / name;
 }

@@ -2,6 +2,7 @@
 // errors for bad depth and camera files.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <sys/wait.h>
 
 #include <cmath>
@@ -27,7 +28,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path scratch_dir() {
-  const fs::path dir = fs::temp_directory_path() / "clothloop_perceive_cli_test";
+  // One folder per process: ctest runs these tests in parallel processes.
+  const fs::path dir = fs::temp_directory_path() / ("clothloop_perceive_cli_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir;
 }
