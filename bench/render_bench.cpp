@@ -6,6 +6,7 @@
 
 #include "clothloop/core/cloth_mesh.h"
 #include "clothloop/render/overlay.h"
+#include "clothloop/render/point_depth.h"
 #include "clothloop/render/renderer.h"
 #include "clothloop/render/sensor_noise.h"
 
@@ -53,6 +54,33 @@ void BM_CreateRenderer640x480(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_CreateRenderer640x480)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+
+// The paper's depth path (render_points: hidden-point removal + Keys cubic convolution), the
+// same moving 40×40 cloth and camera as BM_RenderFrame640x480; single-threaded CPU code.
+void BM_RenderPointsFrame640x480(benchmark::State& state) {
+  ClothMesh cloth = wavy_cloth();
+  const TableParams table;
+  const Camera camera = Camera::looking_down(1.0);
+  const PointDepthParams params;
+  RenderResult result;
+  for (auto _ : state) {
+    for (auto& p : cloth.positions) p.z() += 1e-7;
+    render_points(cloth, table, camera, params, result);
+    benchmark::DoNotOptimize(result.depth.data);
+  }
+}
+BENCHMARK(BM_RenderPointsFrame640x480)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Its first step alone: Katz 2007 hidden-point removal of the 1600 particles (Qhull).
+void BM_VisiblePoints40x40(benchmark::State& state) {
+  const ClothMesh cloth = wavy_cloth();
+  const Eigen::Vector3d viewpoint = Camera::looking_down(1.0).centre();
+  for (auto _ : state) {
+    std::vector<char> visible = visible_points(cloth.positions, viewpoint, PointDepthParams{}.hpr_gamma);
+    benchmark::DoNotOptimize(visible.data());
+  }
+}
+BENCHMARK(BM_VisiblePoints40x40)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_KinectNoise640x480(benchmark::State& state) {
   Renderer renderer(640, 480);

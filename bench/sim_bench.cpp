@@ -1,5 +1,6 @@
-// Simulator speed: ms per step of the 40 × 40 default cloth with friction and self-collision,
-// and wall time to settle after a typical pull. Reported in docs/performance.md.
+// Simulator speed: ms per step of the 40 × 40 default cloth with friction and self-collision
+// (Bullet and mass-spring backends), and wall time to settle after a typical pull. Reported in
+// docs/performance.md and docs/massspring.md.
 #include <benchmark/benchmark.h>
 
 #include "clothloop/sim/simulator.h"
@@ -32,6 +33,28 @@ void BM_StepFlat40x40(benchmark::State& bench) {
   for (auto _ : bench) sim->step();
 }
 BENCHMARK(BM_StepFlat40x40)->Unit(benchmark::kMillisecond)->Iterations(480);
+
+/// The paper's mass-spring backend (sim.backend: massspring) on the same crumpled state as
+/// BM_StepCrumpled40x40, so both backends are measured in one run (docs/massspring.md).
+Scene massspring_scene() {
+  Scene scene = default_scene();
+  scene.sim.backend = "massspring";
+  return scene;
+}
+
+void BM_StepCrumpled40x40MassSpring(benchmark::State& bench) {
+  auto sim = make_simulator(massspring_scene(), crumpled_cloth());
+  for (auto _ : bench) sim->step();
+  bench.SetLabel("ms/step: see real_time");
+}
+BENCHMARK(BM_StepCrumpled40x40MassSpring)->Unit(benchmark::kMillisecond)->Iterations(480);
+
+void BM_StepFlat40x40MassSpring(benchmark::State& bench) {
+  const Scene scene = massspring_scene();
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+  for (auto _ : bench) sim->step();
+}
+BENCHMARK(BM_StepFlat40x40MassSpring)->Unit(benchmark::kMillisecond)->Iterations(480);
 
 /// A planner-sized pull (8 cm drag of a border point, 5 cm lift) on the crumpled cloth, then
 /// settling: the simulation part of one flattening iteration.

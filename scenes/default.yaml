@@ -24,6 +24,19 @@ sim:
   settle_window: 0.1        # s
   settle_max_time: 2.0      # s
   seed: 1
+massspring:                 # the paper's mass-spring simulator (sim.backend: massspring)
+  structural_stiffness: 300 # N/m per structural spring
+  shear_stiffness: 30       # N/m per shear spring (0 = none)
+  bending_stiffness: 1.0    # N/m per bending spring (0 = none)
+  structural_limit: 0.1     # band: |l - l0| <= limit * l0 after every step (Provot)
+  shear_limit: 0.3          # fraction of the rest length
+  bending_limit: 1.0        # 1 = a fold may bring the ends of a bending spring together
+  limit_iterations: 20      # strain-limiting passes per step (0 = no band)
+  contact_passes: 2         # band-then-contact passes per step (1 = like the Bullet backend)
+  integrator: implicit      # implicit (Baraff-Witkin, CG) | explicit (symplectic Euler)
+  substeps: 0               # explicit only; 0 = from the stability bound
+  cg_iterations: 200        # implicit only: most CG iterations per step
+  cg_tolerance: 0.0001      # implicit only: relative residual that ends the solve
 gripper:
   radius: 0.02              # m
   speed: 0.5                # m/s

@@ -8,7 +8,7 @@ build_dir=${1:-build}
 packages=(cmake g++ make pkg-config
           libbullet-dev libeigen3-dev libopencv-dev libosmesa6-dev libyaml-cpp-dev
           nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
-          libgtest-dev googletest libbenchmark-dev gnuplot-nox)
+          libgtest-dev googletest libbenchmark-dev gnuplot-nox libqhull-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -3,7 +3,9 @@ add_library(clothloop_sim
   src/bullet_simulator.cpp
   src/cloth_links.cpp
   src/cloth_state.cpp
+  src/constraints.cpp
   src/contact_layer.cpp
+  src/massspring_simulator.cpp
   src/mesh_checks.cpp
   src/simulation_checks.cpp
   src/simulator.cpp

@@ -134,6 +134,37 @@ void read_sim(Section s, SimParams& p) {
   s.check("settle_max_time", non_negative(p.settle_max_time) && p.settle_max_time <= 600, "must be in [0, 600] s");
 }
 
+void read_massspring(Section s, MassSpringParams& p) {
+  s.read("structural_stiffness", p.structural_stiffness);
+  s.read("shear_stiffness", p.shear_stiffness);
+  s.read("bending_stiffness", p.bending_stiffness);
+  s.read("structural_limit", p.structural_limit);
+  s.read("shear_limit", p.shear_limit);
+  s.read("bending_limit", p.bending_limit);
+  s.read("limit_iterations", p.limit_iterations);
+  s.read("contact_passes", p.contact_passes);
+  s.read("integrator", p.integrator);
+  s.read("substeps", p.substeps);
+  s.read("cg_iterations", p.cg_iterations);
+  s.read("cg_tolerance", p.cg_tolerance);
+  s.reject_unknown_keys();
+  const auto stiffness = [](double k) { return std::isfinite(k) && k >= 0 && k <= 1e6; };
+  s.check("structural_stiffness", stiffness(p.structural_stiffness) && p.structural_stiffness > 0,
+          "must be in (0, 1e6] N/m");
+  s.check("shear_stiffness", stiffness(p.shear_stiffness), "must be in [0, 1e6] N/m");
+  s.check("bending_stiffness", stiffness(p.bending_stiffness), "must be in [0, 1e6] N/m");
+  const auto band = [](double limit) { return std::isfinite(limit) && limit >= 0.001 && limit <= 1; };
+  s.check("structural_limit", band(p.structural_limit), "must be in [0.001, 1] (fraction of the rest length)");
+  s.check("shear_limit", band(p.shear_limit), "must be in [0.001, 1] (fraction of the rest length)");
+  s.check("bending_limit", band(p.bending_limit), "must be in [0.001, 1] (fraction of the rest length)");
+  s.check("limit_iterations", p.limit_iterations >= 0 && p.limit_iterations <= 1000, "must be in [0, 1000]");
+  s.check("contact_passes", p.contact_passes >= 1 && p.contact_passes <= 10, "must be in [1, 10]");
+  s.check("integrator", p.integrator == "implicit" || p.integrator == "explicit", "must be implicit or explicit");
+  s.check("substeps", p.substeps >= 0 && p.substeps <= 10000, "must be in [0, 10000] (0 = automatic)");
+  s.check("cg_iterations", p.cg_iterations >= 1 && p.cg_iterations <= 10000, "must be in [1, 10000]");
+  s.check("cg_tolerance", positive(p.cg_tolerance) && p.cg_tolerance < 1, "must be in (0, 1)");
+}
+
 void read_gripper(Section s, GripperParams& p) {
   s.read("radius", p.radius);
   s.read("speed", p.speed);
@@ -219,6 +250,7 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source) {
   read_cloth(section("cloth"), scene.cloth);
   read_table(section("table"), scene.table);
   read_sim(section("sim"), scene.sim);
+  read_massspring(section("massspring"), scene.massspring);
   read_gripper(section("gripper"), scene.gripper);
   read_camera(section("camera"), scene.camera);
   read_crumple(section("crumple"), scene.crumple);

@@ -83,33 +83,86 @@ Eigen::Vector2d away_from(const Eigen::Vector2d& from, const Eigen::Vector2d& po
   return d.norm() > 1e-9 ? Eigen::Vector2d(d.normalized()) : Eigen::Vector2d(1, 0);
 }
 
+/// Space kept between a pull's end and the edge of the workspace (m).
+constexpr double kWorkspaceMargin = 0.03;
+
+/// The two pulls along a wrinkle's perpendicular bisector through its centre (paper §3.4):
+/// from where the bisector leaves the cloth on either side, outwards, nearer border first.
+std::vector<Action> bisector_pulls(const HeightMap& map, const Wrinkle& wrinkle, const PlannerParams& params,
+                                   const std::string& method) {
+  const Eigen::Vector2d span = wrinkle.endpoints_px[1] - wrinkle.endpoints_px[0];
+  const Eigen::Vector2d along = span.norm() > 1e-9 ? Eigen::Vector2d(span.normalized())
+                                                   : Eigen::Vector2d(wrinkle.direction_px.normalized());
+  const Eigen::Vector2d across(-along.y(), along.x());
+  double walked_plus = 0, walked_minus = 0;
+  const Eigen::Vector2d border_plus = walk_to_border(map, wrinkle.centre_px, across, walked_plus);
+  const Eigen::Vector2d border_minus = walk_to_border(map, wrinkle.centre_px, -across, walked_minus);
+  const double strength = wrinkle.score / params.score_for_max;
+  Action plus = make_action(map, params, method, border_plus, across, strength);
+  Action minus = make_action(map, params, method, border_minus, -across, strength);
+  if (walked_plus <= walked_minus) return {plus, minus};
+  return {minus, plus};
+}
+
+/// Whether the camera sees the table or the cloth at world point `p` (on the table plane):
+/// inside the image and with a valid height there.
+bool in_workspace(const HeightMap& map, const Eigen::Vector3d& p) {
+  const Eigen::Vector2d px = map.camera.project(p).head<2>();
+  const int u = int(std::lround(px.x())), v = int(std::lround(px.y()));
+  return u >= 0 && v >= 0 && u < map.height_mm.cols && v < map.height_mm.rows && std::isfinite(map.height_mm(v, u));
+}
+
+/// How far (m, up to `wanted`) the action's grasp point can be pulled before the pull's end,
+/// `margin` metres further on, leaves the workspace: the table as the camera sees it.
+double reachable_distance(const HeightMap& map, const Action& a, double wanted, double margin) {
+  constexpr double kStep = 0.005;  // m
+  const Eigen::Vector3d start = pixel_to_world(map, a.grasp_px, 0.0);
+  const Eigen::Vector3d direction(a.direction.x(), a.direction.y(), 0);
+  double reached = 0;
+  for (double d = kStep; d <= wanted + margin + 1e-9; d += kStep) {
+    if (!in_workspace(map, start + d * direction)) break;
+    reached = d;
+  }
+  return std::clamp(reached - margin, 0.0, wanted);
+}
+
 }  // namespace
 
 Eigen::Vector3d pixel_to_world(const HeightMap& map, const Eigen::Vector2d& px, double height_mm) {
   return map.camera.camera_to_world * point_above_table(map.camera, map.table, px.x(), px.y(), height_mm);
 }
 
+// Paper §3.4: the top-scored wrinkle's perpendicular bisector, grasped at its nearer
+// intersection with the cloth border and pulled away from the wrinkle. Added here: a pull
+// whose end would leave the workspace (off the table, out of the camera's view) is replaced
+// by the same wrinkle's farther intersection, then by the next wrinkles' pulls; if none fits
+// whole, the one reaching furthest is shortened to fit.
 std::optional<Action> plan_heuristic(const HeightMap& map, const std::vector<Wrinkle>& wrinkles,
                                      const PlannerParams& params, const std::string& method) {
   if (wrinkles.empty()) return std::nullopt;
-  const auto top = std::max_element(wrinkles.begin(), wrinkles.end(),
-                                    [](const Wrinkle& a, const Wrinkle& b) { return a.score < b.score; });
-  // Perpendicular bisector of the wrinkle through its centre (paper §3.4).
-  const Eigen::Vector2d along = (top->endpoints_px[1] - top->endpoints_px[0]).norm() > 1e-9
-                                    ? Eigen::Vector2d((top->endpoints_px[1] - top->endpoints_px[0]).normalized())
-                                    : top->direction_px.normalized();
-  const Eigen::Vector2d across(-along.y(), along.x());
-  const Eigen::Vector2d centre = top->centre_px;
-  double walked_plus = 0, walked_minus = 0;
-  const Eigen::Vector2d border_plus = walk_to_border(map, centre, across, walked_plus);
-  const Eigen::Vector2d border_minus = walk_to_border(map, centre, -across, walked_minus);
-  // The nearer border; pull along the bisector, away from the wrinkle (outwards).
-  const bool plus = walked_plus <= walked_minus;
-  const Eigen::Vector2d grasp = plus ? border_plus : border_minus;
-  Action a = make_action(map, params, method, grasp, plus ? across : Eigen::Vector2d(-across),
-                         top->score / params.score_for_max);
-  a.wrinkle_rank = int(top - wrinkles.begin()) + 1;
-  return a;
+  std::vector<size_t> by_score(wrinkles.size());
+  for (size_t k = 0; k < by_score.size(); ++k) by_score[k] = k;
+  std::stable_sort(by_score.begin(), by_score.end(),
+                   [&](size_t a, size_t b) { return wrinkles[a].score > wrinkles[b].score; });
+  constexpr size_t kWrinklesTried = 3;
+  std::optional<Action> best;
+  double best_reach = -1;
+  for (size_t k = 0; k < std::min(kWrinklesTried, by_score.size()); ++k) {
+    for (const Action& candidate : bisector_pulls(map, wrinkles[by_score[k]], params, method)) {
+      Action a = candidate;
+      a.wrinkle_rank = int(by_score[k]) + 1;
+      const double reach = reachable_distance(map, a, a.distance, kWorkspaceMargin);
+      if (reach >= a.distance) return a;
+      if (reach > best_reach) best_reach = reach, best = a;
+    }
+  }
+  if (best_reach >= params.pull_min) {
+    best->distance = best_reach;
+    const Eigen::Vector3d end = pixel_to_world(map, best->grasp_px, height_at(map, best->grasp_px)) +
+                                best_reach * Eigen::Vector3d(best->direction.x(), best->direction.y(), 0);
+    best->pull_end_px = map.camera.project(end).head<2>();
+  }
+  return best;
 }
 
 std::optional<Action> plan_random(const HeightMap& map, const PlannerParams& params, std::uint64_t seed) {

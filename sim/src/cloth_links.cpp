@@ -67,6 +67,7 @@ std::vector<Eigen::Vector3d> rest_positions(const ClothState& state) {
 }
 
 std::vector<Link> cloth_links(const ClothState& state) {
+  if (!state.constraints.empty()) return state.constraints;  // the paper's loaded spring list
   if (state.mesh.is_grid() && state.rest_spacing[0] > 0 && state.rest_spacing[1] > 0)
     return grid_links(state);
   return mesh_links(state);

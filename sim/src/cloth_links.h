@@ -8,14 +8,11 @@
 
 namespace clothloop::sim_detail {
 
-enum class LinkKind { kStructural, kShear, kBending };
+// A link is the public SpringConstraint (clothloop/sim/cloth_state.h): a, b, rest length (m), kind.
+using LinkKind = SpringKind;
+using Link = SpringConstraint;
 
-struct Link {
-  int a = 0, b = 0;
-  double rest_length = 0.0;  // m
-  LinkKind kind = LinkKind::kStructural;
-};
-
+/// A state with explicit `constraints`: exactly those (loaded from a constraint file).
 /// Grid cloth: structural links to the right and upper neighbours, both diagonals of each
 /// cell (shear), and distance-2 links along rows and columns (bending); rest lengths from
 /// `state.rest_spacing`, never from the current (possibly crumpled) positions.

@@ -75,7 +75,15 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
   // The table first, so nodes lying on it can carry the layers above them: during the
   // self-collision passes they do not move (weight 0), the upper layer moves instead. A last
   // table pass catches nodes the passes pushed into the table.
-  if (params_.table_contact) resolve_table_contact(p, dt);
+  if (params_.table_contact) {
+    if (resolve_table_contact(p, dt) > 0) {
+      for (int round = 0; round < link_rounds_; ++round) {
+        project_links(p, p.inverse_mass);
+        on_table_.assign(n, 0);
+        resolve_table_contact(p, dt);
+      }
+    }
+  }
   if (params_.self_collision && !faces_.empty()) {
     weight_ = p.inverse_mass;
     for (size_t i = 0; i < n; ++i)
@@ -96,6 +104,30 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
       const double vn = p.v[i].dot(table_normal);
       if (vn < 0) p.v[i] -= vn * table_normal;
     }
+  }
+}
+
+void ContactLayer::set_table_link_rounds(const std::vector<Link>& links, int rounds) {
+  round_links_.clear();
+  for (const Link& link : links)
+    if (link.kind != LinkKind::kBending) round_links_.push_back(link);
+  link_rounds_ = rounds;
+}
+
+// One Gauss–Seidel pass of exact distance projections (stiffness 1) over the structural and
+// shear links, weighted by inverse mass (Müller et al. 2007, position-based dynamics, §3.3).
+void ContactLayer::project_links(ParticleView& p, const std::vector<double>& weight) {
+  for (const Link& link : round_links_) {
+    const size_t a = size_t(link.a), b = size_t(link.b);
+    const double wa = weight[a], wb = weight[b];
+    if (wa + wb == 0) continue;
+    const Vector3d d = p.x[b] - p.x[a];
+    const double length = d.norm();
+    if (length < 1e-12) continue;
+    const Vector3d correction = ((length - link.rest_length) / (length * (wa + wb))) * d;
+    p.x[a] += wa * correction;
+    p.x[b] -= wb * correction;
+    touched_[a] = touched_[b] = 1;
   }
 }
 
@@ -287,33 +319,78 @@ void ContactLayer::resolve_self_collisions(ParticleView& p) {
   }
 }
 
-// The table top as a plane with exact Coulomb friction at the velocity level: the normal
-// impulse (per unit mass) j_n = max(−u_n, δ/dt) cancels the approach (u = Δx/dt, δ the
-// penetration); the tangential velocity u_t is set to zero if |u_t| ≤ μ j_n (static friction)
-// and otherwise shortened by μ j_n (sliding friction). The step's displacement is redone
-// with the corrected velocity so no creep is left (Bridson et al. 2002, §7.2).
-void ContactLayer::resolve_table_contact(ParticleView& p, double dt) {
+namespace {
+
+/// The face of the table box (inflated by the node radius, table frame) through which a node
+/// moving from x0 to x got inside: the outward normal's axis (0, 1, 2) and sign.
+/// A node that starts on or above the top face entered through the top; one that starts
+/// beside the box (the part of the cloth hanging over an edge) through the side or bottom
+/// face it crossed last (slab test); one already inside leaves through the nearest face.
+std::pair<int, double> entry_face(const Vector3d& x0, const Vector3d& x, const Vector3d& lo,
+                                  const Vector3d& hi, double top_tolerance) {
+  if (x0.z() >= hi.z() - top_tolerance) return {2, 1.0};
+  int axis = -1;
+  double sign = 0, latest = -1;
+  for (int k = 0; k < 3; ++k) {
+    if (x0[k] < lo[k] && x[k] > x0[k]) {
+      const double t = (lo[k] - x0[k]) / (x[k] - x0[k]);
+      if (t > latest) latest = t, axis = k, sign = -1;
+    } else if (x0[k] > hi[k] && x[k] < x0[k]) {
+      const double t = (x0[k] - hi[k]) / (x0[k] - x[k]);
+      if (t > latest) latest = t, axis = k, sign = 1;
+    }
+  }
+  if (axis >= 0) return {axis, sign};
+  double shallowest = INFINITY;
+  for (int k = 0; k < 3; ++k)
+    for (double s : {-1.0, 1.0}) {
+      const double depth = s > 0 ? hi[k] - x[k] : x[k] - lo[k];
+      if (depth < shallowest) shallowest = depth, axis = k, sign = s;
+    }
+  return {axis, sign};
+}
+
+}  // namespace
+
+// The table is a box (top face z = 0 in the table frame) with exact Coulomb friction at the
+// velocity level on whichever face a node touches: the normal impulse (per unit mass)
+// j_n = max(−u_n, δ/dt) cancels the approach (u = Δx/dt, δ the penetration); the tangential
+// velocity u_t is set to zero if |u_t| ≤ μ j_n (static friction) and otherwise shortened by
+// μ j_n (sliding friction). The step's displacement is redone with the corrected velocity so
+// no creep is left (Bridson et al. 2002, §7.2). The sides matter once part of the cloth hangs
+// over an edge: a hanging node pulled back towards the table must meet the side face, not
+// be lifted onto the top (and frozen there by a huge normal impulse, tearing the cloth).
+int ContactLayer::resolve_table_contact(ParticleView& p, double dt) {
+  int edge_contacts = 0;
   const Eigen::Matrix3d& R = params_.table_to_world;
   const double r = params_.node_radius, mu = params_.table_friction;
+  const Vector3d hi(params_.table_half_size[0] + r, params_.table_half_size[1] + r, r);
+  const Vector3d lo(-hi.x(), -hi.y(), -params_.table_thickness - r);
   for (size_t i = 0; i < p.x.size(); ++i) {
     if (p.inverse_mass[i] == 0 || on_table_[i]) continue;  // held by the gripper, or done
     Vector3d x = R.transpose() * p.x[i];
-    if (x.z() >= r || std::abs(x.x()) > params_.table_half_size[0] ||
-        std::abs(x.y()) > params_.table_half_size[1])
-      continue;
+    if ((x.array() <= lo.array()).any() || (x.array() >= hi.array()).any()) continue;
     const Vector3d x_start = R.transpose() * p.x_start[i];
-    Vector3d u = (x - x_start) / dt;
-    const double penetration = r - x.z();
-    const double normal_impulse = std::max(-u.z(), penetration / dt);
-    Eigen::Vector2d tangential = u.head<2>();
+    const auto [axis, sign] = entry_face(x_start, x, lo, hi, 0.5 * r);
+    const Vector3d normal = sign * Vector3d::Unit(axis);
+    const double face = sign > 0 ? hi[axis] : lo[axis];
+    const Vector3d u = (x - x_start) / dt;
+    const double penetration = sign * (face - x[axis]);
+    const double normal_impulse = std::max(-u.dot(normal), penetration / dt);
+    Vector3d tangential = u - u.dot(normal) * normal;
     const double speed = tangential.norm();
     if (speed <= mu * normal_impulse) tangential.setZero();
     else tangential *= 1 - mu * normal_impulse / speed;
-    x.head<2>() = x_start.head<2>() + tangential * dt;
-    x.z() = r;
+    x = x_start + tangential * dt;
+    x[axis] = face;
     p.x[i] = R * x;
-    touched_[i] = on_table_[i] = 1;
+    touched_[i] = 1;
+    on_table_[i] = axis == 2 && sign > 0;
+    // at the edge: on a side, or on the top within two edge lengths of a side
+    const double to_side = std::min(hi.x() - std::abs(x.x()), hi.y() - std::abs(x.y()));
+    edge_contacts += !on_table_[i] || to_side < 2 * cell_size_;
   }
+  return edge_contacts;
 }
 
 }  // namespace clothloop::sim_detail

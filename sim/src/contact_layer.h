@@ -15,6 +15,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include "cloth_links.h"
+
 namespace clothloop::sim_detail {
 
 struct ContactParams {
@@ -23,6 +25,7 @@ struct ContactParams {
   double table_friction = 0.8;               ///< cloth–table μ
   Eigen::Matrix3d table_to_world = Eigen::Matrix3d::Identity();  ///< table tilt
   std::array<double, 2> table_half_size{0.6, 0.6};               ///< m, in the table frame
+  double table_thickness = 0.05;             ///< m: the table is a box this deep below its top
   bool self_collision = true;
   double layer_distance = 0.002;             ///< m: closest allowed node–triangle distance
   double cloth_friction = 0.5;               ///< cloth–cloth μ
@@ -54,6 +57,14 @@ class ContactLayer {
 
   const ContactParams& params() const { return params_; }
 
+  /// While the cloth touches the table at its edge (part of it may hang over), alternates
+  /// `rounds` passes over the structural and shear `links` (distance projections) with the
+  /// table contact after the backend's own solve. The links then pull the nodes at the edge
+  /// several times per step, as a stiff cloth would; with one contact pass after the solver,
+  /// friction at the edge holds the hanging part against a drag and the links tear (the
+  /// softness of position-based links). Off (0 rounds) by default.
+  void set_table_link_rounds(const std::vector<Link>& links, int rounds);
+
  private:
   struct Pair {
     int node, face;
@@ -70,7 +81,10 @@ class ContactLayer {
   void update_tangles();
   void find_candidate_pairs(const ParticleView& p);
   void resolve_self_collisions(ParticleView& p);
-  void resolve_table_contact(ParticleView& p, double dt);
+  /// Returns how many nodes touched the table at its edge: a side (or the bottom) of the
+  /// box, or the top within two edge lengths of a side.
+  int resolve_table_contact(ParticleView& p, double dt);
+  void project_links(ParticleView& p, const std::vector<double>& weight);
 
   std::vector<std::array<int, 3>> faces_;
   std::vector<Eigen::Vector3d> rest_;
@@ -84,6 +98,8 @@ class ContactLayer {
   std::vector<int> seen_face_;
   std::vector<double> weight_;  // inverse masses in the self-collision passes
   std::vector<char> touched_, on_table_;
+  std::vector<Link> round_links_;
+  int link_rounds_ = 0;
   std::vector<std::uint64_t> crossings_now_;               // pairs whose crossing was undone this step
   std::unordered_map<std::uint64_t, int> crossing_steps_;  // pair -> consecutive steps (lookups only)
 };

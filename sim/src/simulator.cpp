@@ -2,18 +2,38 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "bullet_simulator.h"
 #include "clothloop/core/errors.h"
+#include "massspring_simulator.h"
 
 namespace clothloop {
+
+namespace {
+
+/// Explicit springs (ClothState::constraints) must name existing nodes and have a length.
+void check_constraints(const ClothState& state) {
+  const long n = long(state.size());
+  for (size_t k = 0; k < state.constraints.size(); ++k) {
+    const SpringConstraint& c = state.constraints[k];
+    if (c.a < 0 || c.a >= n || c.b < 0 || c.b >= n || c.a == c.b || !std::isfinite(c.rest_length) ||
+        c.rest_length <= 0)
+      throw InputError("spring constraint " + std::to_string(k) + " (" + std::to_string(c.a) + "-" +
+                       std::to_string(c.b) + ") does not fit the cloth of " + std::to_string(n) +
+                       " nodes (indices 0.." + std::to_string(n - 1) + ", a != b, rest length > 0)");
+  }
+}
+
+}  // namespace
 
 std::unique_ptr<ClothSimulator> make_simulator(const Scene& scene, const ClothState& initial) {
   if (initial.size() < 3 || initial.mesh.faces.empty())
     throw InputError("the initial cloth state has no triangles");
+  check_constraints(initial);
   if (scene.sim.backend == "bullet") return sim_detail::make_bullet_simulator(scene, initial);
-  throw InputError(scene.source + ": sim.backend '" + scene.sim.backend +
-                   "' is not available in this build (only 'bullet')");
+  if (scene.sim.backend == "massspring") return sim_detail::make_massspring_simulator(scene, initial);
+  throw InputError(scene.source + ": unknown sim.backend '" + scene.sim.backend + "' (bullet or massspring)");
 }
 
 void run_for(ClothSimulator& sim, double duration, const StepObserver& observer) {
@@ -24,21 +44,47 @@ void run_for(ClothSimulator& sim, double duration, const StepObserver& observer)
   }
 }
 
+namespace {
+
+/// Largest distance (m) between corresponding nodes of two position sets.
+double largest_move(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  double largest2 = 0;
+  for (size_t i = 0; i < a.size(); ++i) largest2 = std::max(largest2, (a[i] - b[i]).squaredNorm());
+  return std::sqrt(largest2);
+}
+
+}  // namespace
+
+// Settled means: over a whole window, no node moved faster than settle_speed on average.
+// Positions are compared as means over two consecutive steps, so a contact that makes a node
+// flip back and forth with the step (a period-2 limit cycle of a position-based solver, a
+// fraction of a millimetre) does not count as motion, while any drift does.
 SettleResult settle(ClothSimulator& sim, const SimParams& params, const StepObserver& observer) {
   SettleResult result;
-  const long max_steps = std::lround(params.settle_max_time / sim.timestep());
-  const long window = std::max(1L, std::lround(params.settle_window / sim.timestep()));
-  long calm = 0;
+  const double dt = sim.timestep();
+  const long max_steps = std::lround(params.settle_max_time / dt);
+  const long window = std::max(2L, std::lround(params.settle_window / dt));
+  std::vector<Eigen::Vector3d> previous = sim.state().mesh.positions, anchor, mean(previous.size());
+  long anchor_step = -1;
   for (long k = 0; k < max_steps; ++k) {
     sim.step();
     if (observer) observer(sim);
-    result.duration_s += sim.timestep();
+    result.duration_s += dt;
     result.max_speed = sim.max_speed();
-    calm = result.max_speed < params.settle_speed ? calm + 1 : 0;
-    if (calm >= window) {
+    const std::vector<Eigen::Vector3d> current = sim.state().mesh.positions;
+    for (size_t i = 0; i < current.size(); ++i) mean[i] = 0.5 * (current[i] + previous[i]);
+    previous = current;
+    if (anchor_step < 0) {
+      anchor = mean, anchor_step = k;
+      continue;
+    }
+    if (k - anchor_step < window) continue;
+    result.window_speed = largest_move(mean, anchor) / (double(k - anchor_step) * dt);
+    if (result.window_speed < params.settle_speed) {
       result.settled = true;
       return result;
     }
+    anchor = mean, anchor_step = k;
   }
   return result;
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "clothloop/planner/planner.h"
 
@@ -95,6 +96,49 @@ TEST(Heuristic, TargetsTheTopScoredWrinkleAndScalesTheForceWithItsScore) {
 
 TEST(Heuristic, NoWrinkleMeansNoAction) {
   EXPECT_FALSE(plan_heuristic(rectangle_cloth(170, 470, 90, 390), {}, PlannerParams{}, "geometry"));
+}
+
+/// `map` with no data (NaN height: neither table nor cloth) in image rows v < v_end.
+void blank_rows_above(HeightMap& map, int v_end) {
+  map.height_mm.rowRange(0, v_end).setTo(std::numeric_limits<float>::quiet_NaN());
+}
+
+TEST(Heuristic, PullLeavingTheWorkspaceIsReplacedByTheFartherBorder) {
+  // The nearer border (v = 40) is 60 px above the wrinkle; a full pull from it (0.12 m ≈ 63 px
+  // up) would end beyond the table, which the camera shows ending at v = 20.
+  HeightMap map = rectangle_cloth(170, 470, 40, 300);
+  blank_rows_above(map, 20);
+  const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 100}, {350, 100}, 2000)};
+  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, "geometry");
+  ASSERT_TRUE(action.has_value());
+  EXPECT_NEAR(action->grasp_px.y(), 300, 1.0);      // the farther border
+  EXPECT_NEAR(action->direction.y(), -1.0, 1e-6);  // pulled down the image, still away from the wrinkle
+  EXPECT_NEAR(action->distance, PlannerParams{}.pull_max, 1e-12);
+  EXPECT_EQ(action->wrinkle_rank, 1);
+}
+
+TEST(Heuristic, WithTheWorkspaceAroundTheNearerBorderItsPullIsKept) {
+  HeightMap map = rectangle_cloth(170, 470, 100, 300);  // 100 px of table above the cloth
+  const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 160}, {350, 160}, 2000)};
+  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, "geometry");
+  ASSERT_TRUE(action.has_value());
+  EXPECT_NEAR(action->grasp_px.y(), 100, 1.0);
+  EXPECT_NEAR(action->direction.y(), 1.0, 1e-6);
+}
+
+TEST(Heuristic, WhenNoPullFitsTheFurthestReachingOneIsShortened) {
+  // Cloth and table fill rows 30..450 only: a full 63 px pull fits on neither side.
+  HeightMap map = rectangle_cloth(170, 470, 60, 420);
+  blank_rows_above(map, 30);
+  map.height_mm.rowRange(451, 480).setTo(std::numeric_limits<float>::quiet_NaN());
+  const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 200}, {350, 200}, 2000)};
+  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, "geometry");
+  ASSERT_TRUE(action.has_value());
+  EXPECT_LT(action->distance, PlannerParams{}.pull_max);
+  EXPECT_GE(action->distance, PlannerParams{}.pull_min);
+  // The end of the shortened pull stays inside the workspace.
+  EXPECT_GE(action->pull_end_px.y(), 30.0);
+  EXPECT_LE(action->pull_end_px.y(), 450.0);
 }
 
 TEST(Baselines, CornerPullsTheHighestBorderPointAwayFromTheCentroid) {

@@ -84,10 +84,32 @@ struct PlannerParams {
   std::optional<double> halt_global_flatness;  ///< % normalised global flatness; none = off
 };
 
+/// The paper's own simulator (`sim.backend: massspring`, docs/massspring.md): particles joined
+/// by the springs of Provot (1995), each held in a band around its rest length, integrated by
+/// implicit Euler (Baraff and Witkin 1998). Unused by the Bullet backend.
+struct MassSpringParams {
+  double structural_stiffness = 300.0;  ///< N/m per structural spring (> 0)
+  double shear_stiffness = 30.0;        ///< N/m per shear spring; 0 = no shear springs
+  double bending_stiffness = 1.0;       ///< N/m per bending spring; 0 = no bending springs
+  /// The paper's "offset that limits the range of distances": after each step every spring is
+  /// brought back into |l − l0| ≤ limit·l0 (Provot's inverse dynamics), per kind.
+  double structural_limit = 0.1;
+  double shear_limit = 0.3;
+  double bending_limit = 1.0;           ///< 1: a fold may bring the two ends together
+  int limit_iterations = 20;            ///< strain-limiting passes per step; 0 = no band
+  /// Band-then-contact passes per step (1 = one contact pass, as the Bullet backend does).
+  int contact_passes = 2;
+  std::string integrator = "implicit";  ///< implicit (CG solve) | explicit (symplectic Euler substeps)
+  int substeps = 0;                     ///< explicit only; 0 = from the stability bound
+  int cg_iterations = 200;              ///< implicit only: most conjugate-gradient iterations per step
+  double cg_tolerance = 1e-4;           ///< implicit only: relative residual that ends the solve
+};
+
 struct Scene {
   ClothParams cloth;
   TableParams table;
   SimParams sim;
+  MassSpringParams massspring;
   GripperParams gripper;
   CameraParams camera;
   CrumpleParams crumple;

@@ -12,15 +12,31 @@
 
 namespace clothloop {
 
+/// The three kinds of spring of Provot (1995): structural (grid neighbours), shear (cell
+/// diagonals), bending (distance-2 neighbours, or across an interior edge of a mesh).
+enum class SpringKind { kStructural, kShear, kBending };
+
+/// One explicit spring between nodes `a` and `b` (0-based indices into the state's nodes) with
+/// its rest length (m). Files of these are read and written by clothloop/sim/constraints.h.
+struct SpringConstraint {
+  int a = 0, b = 0;
+  double rest_length = 0.0;
+  SpringKind kind = SpringKind::kStructural;
+};
+
 /// Everything needed to continue a simulation: mesh, node velocities (m/s), node masses (kg).
 /// `rest_spacing` (m) is the flat grid spacing along x (columns) and y (rows); a grid cloth's
 /// structural, shear and bending rest lengths derive from it. Zero for non-grid meshes, whose
 /// rest lengths are the given edge lengths.
+/// `constraints`: an explicit spring list (the paper's "3D cloth points and their spring
+/// constraints"); when non-empty every backend uses exactly these springs instead of deriving
+/// them from the grid or mesh. Not stored in state files (see constraints.h for its own file).
 struct ClothState {
   ClothMesh mesh;
   std::vector<Eigen::Vector3d> velocities;
   std::vector<double> masses;
   std::array<double, 2> rest_spacing{0.0, 0.0};
+  std::vector<SpringConstraint> constraints;
 
   size_t size() const { return mesh.positions.size(); }
 };

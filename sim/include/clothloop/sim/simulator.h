@@ -49,12 +49,15 @@ std::unique_ptr<ClothSimulator> make_simulator(const Scene& scene, const ClothSt
 /// Called after every step while actions execute or the cloth settles (e.g. to record video).
 using StepObserver = std::function<void(const ClothSimulator&)>;
 
-/// Steps until every node is slower than `settle_speed` for `settle_window`, or until
-/// `settle_max_time` has passed.
+/// Steps until, over a whole `settle_window`, every node's mean speed (its displacement over
+/// the window divided by the window) is below `settle_speed`, or until `settle_max_time` has
+/// passed. Positions are averaged over two consecutive steps, so a node flipping back and
+/// forth with the step in a tight contact does not keep the cloth from settling.
 struct SettleResult {
-  bool settled = false;     ///< false: stopped by settle_max_time
-  double duration_s = 0.0;  ///< simulated time spent
-  double max_speed = 0.0;   ///< largest node speed at the end (m/s)
+  bool settled = false;       ///< false: stopped by settle_max_time
+  double duration_s = 0.0;    ///< simulated time spent
+  double max_speed = 0.0;     ///< largest instantaneous node speed at the end (m/s)
+  double window_speed = 0.0;  ///< largest mean node speed over the last full window (m/s)
 };
 SettleResult settle(ClothSimulator& sim, const SimParams& params, const StepObserver& observer = {});
 

@@ -1,0 +1,310 @@
+// The paper's mass-spring backend (sim.backend: massspring) against the same analytic physics as
+// the Bullet backend (physics_test.cpp, self_collision_test.cpp), plus what is its own: the
+// spring band, velocity damping, the gripper's force mode, determinism. Each test would fail if
+// the physics were wrong.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "clothloop/core/errors.h"
+#include "cloth_links.h"          // sim/src
+#include "massspring_simulator.h" // sim/src
+#include "mesh_checks.h"          // sim/src
+#include "physics_fixtures.h"
+
+namespace clothloop {
+namespace {
+
+using fixtures::centre;
+using fixtures::kG;
+
+/// The default scene on the massspring backend, with a cloth of `nodes` × `nodes` (same size
+/// and mass as the default): fewer nodes keep the tests fast where the physics allows.
+Scene massspring_scene(int nodes = 40) {
+  Scene scene = fixtures::scene_for("massspring");
+  scene.cloth.resolution = {nodes, nodes};
+  return scene;
+}
+
+TEST(MassSpringRest, FlatClothDroppedFromFiveCentimetresSettlesOnTheTable) {
+  const Scene scene = massspring_scene(20);
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.05));
+  const SettleResult settled = settle(*sim, scene.sim);
+  EXPECT_TRUE(settled.settled) << "largest speed " << settled.max_speed;
+  const ClothState s = sim->state();
+  for (const auto& x : s.mesh.positions) {
+    ASSERT_TRUE(x.allFinite());
+    EXPECT_GE(x.z(), 0.0);
+    EXPECT_LE(x.z(), scene.cloth.thickness + 0.002);
+  }
+  EXPECT_LT(max_structural_strain(s), 0.05);
+  // It fell: gravity acts (5 cm take 0.1 s, settling at least that long).
+  EXPECT_GT(settled.duration_s, 0.1);
+}
+
+TEST(MassSpringFriction, StaticFrictionHoldsTheClothOnATwentyDegreeSlopeWithMuHalf) {
+  Scene scene = massspring_scene(20);
+  auto sim = fixtures::cloth_on_slope(scene, 20.0, 0.5);  // tan 20° = 0.364 < 0.5: must stick
+  const Eigen::Vector3d start = centre(sim->state());
+  run_for(*sim, 2.0);
+  EXPECT_LT((centre(sim->state()) - start).norm(), 0.005);
+}
+
+/// Mean acceleration (m/s²) of the cloth's centre over `duration` on a 20° slope, from s = a t²/2.
+double sliding_acceleration(double mu, double duration, Eigen::Vector3d* direction = nullptr) {
+  Scene scene = massspring_scene(20);
+  auto sim = fixtures::cloth_on_slope(scene, 20.0, mu);
+  const Eigen::Vector3d start = centre(sim->state());
+  run_for(*sim, duration);
+  const Eigen::Vector3d moved = centre(sim->state()) - start;
+  if (direction) *direction = moved.normalized();
+  return 2 * moved.norm() / (duration * duration);
+}
+
+TEST(MassSpringFriction, SlidingClothAcceleratesAsCoulombSays) {
+  const double theta = 20.0 * M_PI / 180.0, mu = 0.2;
+  Eigen::Vector3d direction;
+  const double measured = sliding_acceleration(mu, 0.6, &direction);  // stays on the 1.2 m table
+  const double expected = kG * (std::sin(theta) - mu * std::cos(theta));
+  EXPECT_NEAR(measured, expected, 0.1 * expected);
+  const Eigen::Vector3d down_slope(0, -std::cos(theta), -std::sin(theta));
+  EXPECT_GT(direction.dot(down_slope), 0.99);
+}
+
+TEST(MassSpringFriction, FrictionlessTableGivesFreeSliding) {
+  const double theta = 20.0 * M_PI / 180.0;
+  EXPECT_NEAR(sliding_acceleration(0.0, 0.4), kG * std::sin(theta), 0.05 * kG * std::sin(theta));
+}
+
+TEST(MassSpringSelfCollision, ClothFoldedInHalfSettlesAsTwoSeparateLayers) {
+  const Scene scene = massspring_scene(40);  // the layers need the fine mesh of the default cloth
+  const double radius = 0.005;
+  const ClothState folded = fixtures::folded_cloth(scene, radius);
+  ASSERT_TRUE(sim_detail::self_intersections(folded.mesh).empty()) << "the initial fold must be clean";
+  auto sim = make_simulator(scene, folded);
+  settle(*sim, scene.sim);
+  const ClothState s = sim->state();
+
+  const auto intersections = sim_detail::self_intersections(s.mesh);
+  EXPECT_TRUE(intersections.empty()) << intersections.size() << " intersecting pairs of triangles";
+
+  // Where the layers overlap (away from the crease) every upper node lies above the lower node
+  // nearest below it, and rests on it (not floating, not squashed into it).
+  const double dx = s.rest_spacing[0];
+  const int crease_cols = int(std::ceil(M_PI * radius / dx)) + 3;
+  const int upper_from = s.mesh.cols / 2 + crease_cols, lower_to = s.mesh.cols / 2 - crease_cols;
+  int compared = 0;
+  for (int r = 0; r < s.mesh.rows; ++r)
+    for (int cu = upper_from; cu < s.mesh.cols; ++cu) {
+      const Eigen::Vector3d& upper = s.mesh.positions[size_t(s.mesh.node(r, cu))];
+      int best = -1;
+      double best_distance = INFINITY;
+      for (int cl = 0; cl < lower_to; ++cl) {
+        const double d = std::abs(s.mesh.positions[size_t(s.mesh.node(r, cl))].x() - upper.x());
+        if (d < best_distance) best_distance = d, best = cl;
+      }
+      if (best < 0 || best_distance > dx) continue;
+      const Eigen::Vector3d& lower = s.mesh.positions[size_t(s.mesh.node(r, best))];
+      EXPECT_GT(upper.z(), lower.z() + 0.5 * scene.cloth.thickness) << "row " << r << " col " << cu;
+      EXPECT_LT(upper.z() - lower.z(), 0.006) << "row " << r << " col " << cu;
+      ++compared;
+    }
+  EXPECT_GT(compared, s.mesh.rows * (s.mesh.cols / 2 - crease_cols) / 2);
+}
+
+TEST(MassSpringSelfCollision, WithoutSelfCollisionTheFoldFallsThroughItself) {
+  Scene scene = massspring_scene(40);
+  scene.cloth.self_collision = false;
+  auto sim = make_simulator(scene, fixtures::folded_cloth(scene, 0.005));
+  run_for(*sim, 0.5);
+  EXPECT_FALSE(sim_detail::self_intersections(sim->state().mesh).empty());
+}
+
+TEST(MassSpringDrag, CornerDraggedTenCentimetresAlongXEndsAtTheTarget) {
+  const Scene scene = massspring_scene(20);
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+  const ClothState start = sim->state();
+  const int corner = scene.cloth.resolution[0] - 1;  // node (0, cols − 1): +x, −y
+  const Eigen::Vector3d target = start.mesh.positions[size_t(corner)] + Eigen::Vector3d(0.10, 0, 0);
+  double worst_strain = 0;
+  const StepObserver watch = [&](const ClothSimulator& s) {
+    worst_strain = std::max(worst_strain, max_structural_strain(s.state()));
+  };
+  execute_drag(*sim, scene.gripper, scene.cloth.thickness, start.mesh.positions[size_t(corner)].head<2>(), 0.0,
+               {0.10, 0}, watch);
+  EXPECT_LT(worst_strain, 0.30);
+  EXPECT_GT(worst_strain, 0.0);
+  settle(*sim, scene.sim);
+  const ClothState end = sim->state();
+  EXPECT_LT((end.mesh.positions[size_t(corner)] - target).norm(), 0.01);
+  EXPECT_LT(max_structural_strain(end), 0.05);
+  // The nearly inextensible cloth followed its corner: the opposite corner moved along +x too.
+  const size_t far = end.size() - size_t(scene.cloth.resolution[0]);  // node (rows − 1, 0)
+  EXPECT_GT((end.mesh.positions[far] - start.mesh.positions[far]).x(), 0.015);
+}
+
+/// A 16 × 16 cloth with soft structural springs (20 N/m, as in Provot's paper: the band, not the
+/// spring, keeps the cloth from stretching): hanging, they alone would stretch about 18 %.
+Scene hanging_scene() {
+  Scene scene = massspring_scene(16);
+  scene.massspring.structural_stiffness = 20;
+  return scene;
+}
+
+TEST(MassSpringLimits, ClothHungByTwoCornersStaysWithinTheSpringBand) {
+  const Scene scene = hanging_scene();
+  const ClothState flat = flat_cloth(scene, 0.3);  // well above the table
+  auto sim = make_simulator(scene, flat);
+  const int cols = scene.cloth.resolution[0];
+  sim->grasp({0, cols - 1});  // the two corners of row 0, held where they are
+  run_for(*sim, 3.0);
+  const ClothState s = sim->state();
+  EXPECT_LT(sim->max_speed(), 0.02);
+  // The cloth hangs: its free border fell far below the held one.
+  EXPECT_LT(s.mesh.positions.back().z(), flat.mesh.positions.back().z() - 0.15);
+  const MassSpringParams& p = scene.massspring;
+  int at_band_edge = 0;
+  for (const sim_detail::Link& link : sim_detail::cloth_links(s)) {
+    const double limit = link.kind == SpringKind::kStructural ? p.structural_limit
+                         : link.kind == SpringKind::kShear    ? p.shear_limit
+                                                              : p.bending_limit;
+    const double length = (s.mesh.positions[size_t(link.a)] - s.mesh.positions[size_t(link.b)]).norm();
+    const double tolerance = 1e-4 * link.rest_length;
+    EXPECT_LE(length, link.rest_length * (1 + limit) + tolerance) << link.a << "-" << link.b;
+    EXPECT_GE(length, link.rest_length * (1 - limit) - tolerance) << link.a << "-" << link.b;
+    if (link.kind == SpringKind::kStructural && length > link.rest_length * (1 + limit) - tolerance) ++at_band_edge;
+  }
+  // The band did the work near the corners (the springs alone would stretch further there).
+  EXPECT_GT(at_band_edge, 0);
+}
+
+TEST(MassSpringLimits, WithoutTheBandTheHangingClothStretchesFurther) {
+  // The same cloth with the band switched off: the corner springs stretch past the limit, so
+  // the test above can fail.
+  Scene scene = hanging_scene();
+  scene.massspring.limit_iterations = 0;
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.3));
+  sim->grasp({0, scene.cloth.resolution[0] - 1});
+  run_for(*sim, 1.0);
+  EXPECT_GT(max_structural_strain(sim->state()), scene.massspring.structural_limit + 0.01);
+}
+
+TEST(MassSpringDamping, HorizontalVelocityDecaysAsExpOfMinusDampingTimesT) {
+  // A cloth in free flight well above the table: gravity is vertical and springs do not act on a
+  // uniform motion, so only the damping changes the horizontal velocity.
+  Scene scene = massspring_scene(10);
+  scene.cloth.damping = 2.0;
+  ClothState state = flat_cloth(scene, 1.0);
+  for (auto& v : state.velocities) v = {0.3, -0.1, 0};
+  auto sim = make_simulator(scene, state);
+  run_for(*sim, 0.25);
+  const double expected = std::exp(-2.0 * sim->time());
+  for (const auto& v : sim->state().velocities) {
+    EXPECT_NEAR(v.x(), 0.3 * expected, 1e-9);
+    EXPECT_NEAR(v.y(), -0.1 * expected, 1e-9);
+  }
+  // Vertically it falls: v_z grows by about g per second (damped).
+  EXPECT_LT(sim->state().velocities[0].z(), -0.5 * kG * 0.25);
+}
+
+/// Pushes the middle of the −x border with `force` (N) for `duration` (s), dynamic nodes; returns
+/// how far that border point moved once the cloth settled.
+Eigen::Vector3d border_moved_by_force(const Eigen::Vector3d& force, double duration) {
+  const Scene scene = massspring_scene(20);
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+  const ClothState start = sim->state();
+  const size_t edge_middle = size_t(scene.cloth.resolution[0] * (scene.cloth.resolution[1] / 2));
+  execute_force(*sim, scene.gripper, scene.cloth.thickness, start.mesh.positions[edge_middle].head<2>(), force,
+                duration);
+  settle(*sim, scene.sim);
+  return sim->state().mesh.positions[edge_middle] - start.mesh.positions[edge_middle];
+}
+
+TEST(MassSpringGripper, ForceBelowTheClothsFrictionDoesNotSlideIt) {
+  // μ·M·g = 0.8 · 0.1 kg · g = 0.78 N holds the nearly inextensible cloth.
+  EXPECT_LT(border_moved_by_force({-0.5, 0, 0}, 0.2).norm(), 0.005);
+}
+
+TEST(MassSpringGripper, ForceAboveTheClothsFrictionSlidesItAlongTheForce) {
+  const Eigen::Vector3d moved = border_moved_by_force({-1.2, 0, 0}, 0.2);
+  EXPECT_LT(moved.x(), -0.05);
+  EXPECT_GT(moved.x(), -0.3);
+  EXPECT_LT(std::abs(moved.y()), 0.2 * std::abs(moved.x()));
+}
+
+TEST(MassSpringGripper, HeldNodesGoExactlyWhereTheyArePut) {
+  const Scene scene = massspring_scene(10);
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+  const Eigen::Vector3d before = sim->state().mesh.positions[5];
+  sim->grasp({5});
+  for (int k = 0; k < 24; ++k) {
+    sim->move_grasped({0.001, 0.0005, 0.002});
+    sim->step();
+  }
+  const Eigen::Vector3d moved = sim->state().mesh.positions[5] - before;
+  EXPECT_LT((moved - 24 * Eigen::Vector3d(0.001, 0.0005, 0.002)).norm(), 1e-12);
+  sim->release();
+  run_for(*sim, 0.5);
+  EXPECT_LT(sim->state().mesh.positions[5].z(), before.z() + 0.01);  // released: it fell back
+}
+
+TEST(MassSpringSolver, ImplicitSolveConvergesEveryStep) {
+  const Scene scene = massspring_scene(20);
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.1));
+  for (int k = 0; k < 100; ++k) {
+    sim->step();
+    const sim_detail::MassSpringStats* stats = sim_detail::massspring_stats(*sim);
+    ASSERT_NE(stats, nullptr);
+    ASSERT_LT(stats->last_cg_iterations, scene.massspring.cg_iterations) << "step " << k;
+    ASSERT_LE(stats->last_relative_residual, scene.massspring.cg_tolerance * 1.0001) << "step " << k;
+  }
+}
+
+TEST(MassSpringDeterminism, TwoSimulatorsFromTheSameStateAgreeBitForBit) {
+  Scene scene = massspring_scene(20);
+  ClothState start = flat_cloth(scene, 0.0);
+  // A lifted and dropped corner: contact, self-collision and the band all work.
+  auto a = make_simulator(scene, start), b = make_simulator(scene, start);
+  for (ClothSimulator* sim : {a.get(), b.get()}) {
+    sim->grasp({0});
+    for (int k = 0; k < 60; ++k) {
+      sim->move_grasped({0.001, 0.001, 0.002});
+      sim->step();
+    }
+    sim->release();
+    run_for(*sim, 0.5);
+  }
+  const ClothState sa = a->state(), sb = b->state();
+  ASSERT_EQ(sa.size(), sb.size());
+  for (size_t i = 0; i < sa.size(); ++i) {
+    ASSERT_EQ(sa.mesh.positions[i], sb.mesh.positions[i]) << "node " << i;
+    ASSERT_EQ(sa.velocities[i], sb.velocities[i]) << "node " << i;
+  }
+  EXPECT_NE(sa.mesh.positions[0], start.mesh.positions[0]);
+}
+
+TEST(MassSpringBackend, UnknownBackendAndBulletContactAreInputErrors) {
+  Scene scene = massspring_scene(10);
+  scene.sim.contact = "bullet";
+  EXPECT_THROW(make_simulator(scene, flat_cloth(scene, 0.0)), InputError);
+  scene.sim.contact = "coulomb";
+  scene.sim.backend = "physx";
+  EXPECT_THROW(make_simulator(scene, flat_cloth(scene, 0.0)), InputError);
+}
+
+TEST(MassSpringBackend, ExplicitIntegratorIsStableWithItsAutomaticSubsteps) {
+  Scene scene = massspring_scene(20);
+  scene.massspring.integrator = "explicit";
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.05));
+  const SettleResult settled = settle(*sim, scene.sim);
+  EXPECT_GT(sim_detail::massspring_stats(*sim)->substeps, 1);
+  for (const auto& x : sim->state().mesh.positions) {
+    ASSERT_TRUE(x.allFinite());
+    EXPECT_LE(x.z(), scene.cloth.thickness + 0.002);
+  }
+  EXPECT_LT(max_structural_strain(sim->state()), 0.05) << settled.max_speed;
+}
+
+}  // namespace
+}  // namespace clothloop
