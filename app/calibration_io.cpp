@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "app/depth_camera.h"
 #include "app/scene_camera.h"
 #include "clothloop/perception/flatness.h"
 #include "clothloop/perception/geometry.h"
@@ -17,12 +18,11 @@ struct Indexes {
   double global, local, coverage;
 };
 
-Indexes measure(const Scene& scene, const ClothState& state, Renderer& renderer) {
-  const Camera camera = scene_camera(scene);
-  const RenderResult view = renderer.render(visible_surface(state.mesh, scene), scene.table, camera);
+Indexes measure(const Scene& scene, const ClothState& state, DepthCamera& depth_camera) {
+  const RenderResult& view = depth_camera.observe(state.mesh);
   HeightMapOptions options;
   options.plane_source = TablePlaneSource::from_pose;
-  const HeightMap map = make_height_map(view.depth, camera, options);
+  const HeightMap map = make_height_map(view.depth, depth_camera.camera(), options);
   const double flat_area = scene.cloth.size[0] * scene.cloth.size[1];
   return {global_wrinkledness(map), analyse_geometry(map).local_wrinkledness, coverage_from_mask(map, flat_area)};
 }
@@ -45,12 +45,12 @@ Calibration calibration_for(const std::filesystem::path& scene_path, const std::
 }
 
 Calibration calibrate(const Scene& scene, int drops) {
-  Renderer renderer(scene.camera.width, scene.camera.height);
+  DepthCamera depth_camera(scene, scene_camera(scene));
   auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
-  const Indexes flat = measure(scene, sim->state(), renderer);
+  const Indexes flat = measure(scene, sim->state(), depth_camera);
   spdlog::info("flat cloth: global {:.4f}, local {:.1f}, coverage {:.4f}", flat.global, flat.local, flat.coverage);
   crumple(*sim, scene, drops, scene.sim.seed);
-  const Indexes crumpled = measure(scene, sim->state(), renderer);
+  const Indexes crumpled = measure(scene, sim->state(), depth_camera);
   spdlog::info("after {} grasp-and-drops: global {:.4f}, local {:.1f}, coverage {:.4f}", drops, crumpled.global,
                crumpled.local, crumpled.coverage);
   Calibration c;

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <opencv2/imgproc.hpp>
 
+#include "app/depth_camera.h"
 #include "app/plots.h"
 #include "app/scene_camera.h"
 #include "clothloop/core/depth_image.h"
@@ -40,14 +41,15 @@ struct Observation {
   double coverage_mesh = 0.0;     ///< ground truth from the simulated mesh
 };
 
-Observation observe(const Scene& scene, const ClothState& state, Renderer& renderer, const Camera& camera,
+Observation observe(const Scene& scene, const ClothState& state, DepthCamera& depth_camera,
                     const EpisodeOptions& options, std::uint64_t noise_seed, double flat_area, double& render_s) {
   Observation o;
   const auto t0 = Clock::now();
-  RenderResult view = renderer.render(visible_surface(state.mesh, scene), scene.table, camera);
+  const Camera& camera = depth_camera.camera();
+  const RenderResult& view = depth_camera.observe(state.mesh);
   o.depth = apply_sensor_noise(view.depth, parse_sensor_noise(scene.camera.noise, scene.source + ": camera.noise"),
                                noise_seed);
-  o.rgb = view.rgb;
+  o.rgb = view.rgb.clone();  // the camera reuses its images for the next view
   render_s = seconds_since(t0);
 
   HeightMapOptions height_options;
@@ -174,7 +176,7 @@ EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const E
   const auto episode_start = Clock::now();
   std::filesystem::create_directories(options.out_dir);
   const Camera camera = scene_camera(scene);
-  Renderer renderer(camera.width, camera.height);
+  DepthCamera depth_camera(scene, camera);
   auto sim = make_simulator(scene, initial);
   const double flat_area = options.calibration.flat_area_m2.value_or(scene.cloth.size[0] * scene.cloth.size[1]);
 
@@ -185,7 +187,7 @@ EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const E
     video->clock().next_due_s = sim->time();
     record = [&](const ClothSimulator& s) {
       const int due = video->clock().frames_due(s.time());
-      if (due > 0) video->add(renderer.render(visible_surface(s.state().mesh, scene), scene.table, camera), due);
+      if (due > 0) video->add(depth_camera.picture(s.state().mesh), due);
     };
   }
 
@@ -195,7 +197,7 @@ EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const E
     nlohmann::json wall;
     double render_s = 0;
     auto t = Clock::now();
-    const Observation o = observe(scene, sim->state(), renderer, camera, options,
+    const Observation o = observe(scene, sim->state(), depth_camera, options,
                                   scene.sim.seed * 7919u + unsigned(iteration), flat_area, render_s);
     wall["render"] = render_s;
     wall["perceive"] = seconds_since(t) - render_s;
@@ -222,7 +224,7 @@ EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const E
     if (video) {
       video->set_overlay(overlay_image(o, overlay));
       // Hold the planned action on screen for half a second before it runs.
-      video->add(renderer.render(visible_surface(sim->state().mesh, scene), scene.table, camera), 10);
+      video->add(depth_camera.picture(sim->state().mesh), 10);
     }
 
     nlohmann::json entry = {{"iteration", iteration},

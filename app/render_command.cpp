@@ -7,6 +7,7 @@
 
 #include "app/commands.h"
 #include "app/common_options.h"
+#include "app/depth_camera.h"
 #include "app/scene_camera.h"
 #include "clothloop/core/camera.h"
 #include "clothloop/core/depth_image.h"
@@ -23,6 +24,7 @@ struct RenderOptions {
   StateOptions state;
   std::string depth_path, rgb_path, mask_path, cloud_path, camera_path;
   std::string noise;  // empty: camera.noise of the scene
+  std::string depth_source;  // empty: camera.depth_source of the scene
   std::uint64_t seed = 0;
   bool has_seed = false;
 };
@@ -33,7 +35,8 @@ bool is_depth_extension(const std::filesystem::path& path) {
 }
 
 void run_render(const RenderOptions& o) {
-  const Scene scene = scene_or_default(o.scene_path);
+  Scene scene = scene_or_default(o.scene_path);
+  if (!o.depth_source.empty()) scene.camera.depth_source = o.depth_source;
   if (!is_depth_extension(o.depth_path))
     throw InputError("--depth " + o.depth_path + ": depth images are .png (16-bit mm) or .tif/.tiff (float32 m)");
   for (const std::string* image : {&o.rgb_path, &o.mask_path})
@@ -48,10 +51,17 @@ void run_render(const RenderOptions& o) {
   const ClothState state = load_state_option(o.state, scene);
 
   const auto start = std::chrono::steady_clock::now();
-  Renderer renderer(camera.width, camera.height);
-  const RenderResult view = renderer.render(visible_surface(state.mesh, scene), scene.table, camera);
+  DepthCamera depth_camera(scene, camera);
+  const RenderResult view = depth_camera.observe(state.mesh);
   const cv::Mat1f depth = apply_sensor_noise(view.depth, noise, o.has_seed ? o.seed : scene.sim.seed);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (depth_camera.uses_points()) {
+    // The paper's point path against the rasterised mesh, on the same state (issue #7).
+    const RenderResult& mesh_view = depth_camera.picture(state.mesh);
+    const DepthDifference d = depth_difference(view.depth, mesh_view.depth, view.cloth_mask & mesh_view.cloth_mask);
+    spdlog::info("point path vs OSMesa depth over {} cloth pixels: mean {:.3f} mm, p95 {:.3f} mm, max {:.1f} mm",
+                 d.pixels, 1000 * d.mean_abs_m, 1000 * d.p95_abs_m, 1000 * d.max_abs_m);
+  }
 
   write_depth_with_camera(o.depth_path, depth, camera);
   spdlog::info("rendered {}x{} ({} noise, {} cloth pixels) in {:.1f} ms; wrote {} and {}", camera.width,
@@ -88,6 +98,10 @@ void add_render_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--cloud", o->cloud_path, "Output point cloud (.ply, world frame, metres)");
   cmd->add_option("--noise", o->noise, "Sensor model: none or kinect (default: camera.noise of the scene)")
       ->check(CLI::IsMember({"none", "kinect"}));
+  cmd->add_option("--depth-source", o->depth_source,
+                  "mesh (OSMesa) or points (the paper's point path; also reports its difference from OSMesa); "
+                  "default: camera.depth_source of the scene")
+      ->check(CLI::IsMember({"mesh", "points"}));
   cmd->add_option("--camera", o->camera_path, "Camera YAML (default: the scene's camera looking down)");
   cmd->add_option("--seed", o->seed, "Seed of the sensor noise (default: sim.seed of the scene)")
       ->each([o](const std::string&) { o->has_seed = true; });

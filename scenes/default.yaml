@@ -49,6 +49,7 @@ camera:
   fx: 525
   fy: 525
   noise: none
+  depth_source: mesh        # mesh (OSMesa) | points (the paper's point path)
 crumple:
   drops: 3
   lift_height: [0.2, 0.4]   # m

@@ -184,6 +184,7 @@ void read_camera(Section s, CameraParams& p) {
   s.read("fx", p.fx);
   s.read("fy", p.fy);
   s.read("noise", p.noise);
+  s.read("depth_source", p.depth_source);
   s.reject_unknown_keys();
   s.check("distance", positive(p.distance) && p.distance <= 10, "must be in (0, 10] m");
   s.check("width", p.width >= 16 && p.width <= 4096, "must be in [16, 4096] px");
@@ -191,6 +192,7 @@ void read_camera(Section s, CameraParams& p) {
   s.check("fx", positive(p.fx), "must be > 0 px");
   s.check("fy", positive(p.fy), "must be > 0 px");
   s.check("noise", p.noise == "none" || p.noise == "kinect", "must be none or kinect");
+  s.check("depth_source", p.depth_source == "mesh" || p.depth_source == "points", "must be mesh or points");
 }
 
 void read_crumple(Section s, CrumpleParams& p) {

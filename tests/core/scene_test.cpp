@@ -33,6 +33,7 @@ TEST(Scene, EmbeddedDefaultSceneParsesAndMatchesTheStructDefaults) {
   EXPECT_DOUBLE_EQ(embedded.sim.timestep, defaults.sim.timestep);
   EXPECT_DOUBLE_EQ(embedded.planner.force_max, defaults.planner.force_max);
   EXPECT_EQ(embedded.camera.noise, defaults.camera.noise);
+  EXPECT_EQ(embedded.camera.depth_source, defaults.camera.depth_source);
 }
 
 TEST(Scene, ReadsGivenValues) {
@@ -72,6 +73,8 @@ TEST(Scene, OutOfRangeValuesAreRejected) {
   EXPECT_NE(error_of("sim: {timestep: -0.01}").find("timestep"), std::string::npos);
   EXPECT_NE(error_of("planner: {force_min: 5, force_max: 1}").find("force_max"), std::string::npos);
   EXPECT_NE(error_of("sim: {backend: physx}").find("backend"), std::string::npos);
+  EXPECT_NE(error_of("camera: {depth_source: lidar}").find("depth_source"), std::string::npos);
+  EXPECT_EQ(parse_scene("camera: {depth_source: points}", "s.yaml").camera.depth_source, "points");
 }
 
 }  // namespace

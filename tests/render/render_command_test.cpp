@@ -51,6 +51,21 @@ class RenderCommand : public ::testing::Test {
   fs::path dir_;
 };
 
+TEST_F(RenderCommand, PointDepthSourceSeesTheSamePlaneAndReportsItsDifferenceFromOsmesa) {
+  // The 3×3 OBJ is no grid: the point path interpolates its triangles' planes, which for a
+  // flat square is exact. Without -q the log carries the comparison with OSMesa.
+  const fs::path err = dir_ / "points_stderr.txt";
+  const std::string command = "cd '" + dir_.string() + "' && env -u DISPLAY '" + std::string(CLOTHLOOP_EXE) +
+                              "' render --state flat.obj --depth p.tif --depth-source points > '" + err.string() + "' 2>&1";
+  ASSERT_EQ(WEXITSTATUS(std::system(command.c_str())), 0);
+  const cv::Mat1f depth = read_depth_image(dir_ / "p.tif");
+  EXPECT_NEAR(depth(240, 320), 0.979f, 1e-5);
+  EXPECT_NEAR(depth(10, 320), 1.000f, 1e-5);
+  const std::string log = read_file(err);
+  EXPECT_NE(log.find("point path vs OSMesa depth"), std::string::npos) << log;
+  EXPECT_NE(log.find("mean 0.000 mm"), std::string::npos) << log;
+}
+
 TEST_F(RenderCommand, WritesDepthCameraColourMaskAndCloud) {
   ASSERT_EQ(run("--state flat.obj --depth out/d.png --rgb out/c.png --mask out/m.png --cloud out/p.ply --noise none"), 0);
   const cv::Mat1f depth = read_depth_image(dir_ / "out/d.png");

@@ -60,6 +60,9 @@ struct CameraParams {
   double fx = 525.0;
   double fy = 525.0;
   std::string noise = "none";   ///< none | kinect
+  /// How the depth image is made: mesh (OSMesa rasterises the cloth's triangles) | points
+  /// (the paper's path: visible particles, hidden-point removal, cubic range map).
+  std::string depth_source = "mesh";
 };
 
 /// Grasp-and-drop crumpling.

@@ -1,0 +1,24 @@
+#include "app/depth_camera.h"
+
+#include "app/scene_camera.h"
+
+namespace clothloop::app {
+
+DepthCamera::DepthCamera(const Scene& scene, const Camera& camera)
+    : scene_(scene),
+      camera_(camera),
+      use_points_(scene.camera.depth_source == "points"),
+      renderer_(camera.width, camera.height) {}
+
+const RenderResult& DepthCamera::observe(const ClothMesh& simulated) {
+  if (!use_points_) return picture(simulated);
+  render_points(visible_surface(simulated, scene_), scene_.table, camera_, PointDepthParams{}, points_view_);
+  return points_view_;
+}
+
+const RenderResult& DepthCamera::picture(const ClothMesh& simulated) {
+  renderer_.render(visible_surface(simulated, scene_), scene_.table, camera_, mesh_view_);
+  return mesh_view_;
+}
+
+}  // namespace clothloop::app
