@@ -16,6 +16,7 @@ add_library(clothloop_app STATIC
   benchmark_tables.cpp
   calibration_io.cpp
   common_options.cpp
+  compare_command.cpp
   depth_camera.cpp
   episode.cpp
   flatten_commands.cpp

@@ -49,12 +49,13 @@ std::vector<std::string> split(const std::string& text, char separator) {
 
 /// Starts `clothloop flatten` for one episode in its own process (episodes run in separate
 /// processes: Bullet soft bodies are not thread-safe, and a fresh process is bit-exact).
-pid_t start_episode(const Episode& e, const fs::path& scene, const fs::path& calibration) {
+pid_t start_episode(const Episode& e, const fs::path& scene, const fs::path& calibration, const std::string& backend) {
   fs::remove_all(e.out);  // an unfinished earlier attempt
   const std::string exe = fs::read_symlink("/proc/self/exe").string();
   std::vector<std::string> args{exe, "--quiet", "flatten", "--scene", scene.string(), "--state", e.state.string(),
                                 "--method", e.method, "--out", e.out.string()};
   if (!calibration.empty()) args.insert(args.end(), {"--calibration", calibration.string()});
+  if (!backend.empty()) args.insert(args.end(), {"--backend", backend});
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -83,6 +84,8 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
   auto jobs = std::make_shared<int>(int(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN))));
   auto out = std::make_shared<std::string>();
   auto calibration_drops = std::make_shared<int>(20);
+  auto backend = std::make_shared<std::string>();
+  add_backend_option(cmd, *backend);
   cmd->add_option("--calibration-drops", *calibration_drops,
                   "Grasp-and-drops when the suite has no scene.calibration.json")->capture_default_str()->check(CLI::Range(1, 100));
   cmd->add_option("--suite", *suite, "Folder with scene.yaml, its calibration and the exp*.ply states")->capture_default_str();
@@ -101,7 +104,7 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
       calibration = out_dir / "calibration.json";
       if (!fs::exists(calibration)) {
         spdlog::info("bench: the suite is not calibrated; calibrating with {} grasp-and-drops", *calibration_drops);
-        write_calibration(calibration, calibrate(load_scene(scene), *calibration_drops));
+        write_calibration(calibration, calibrate(load_scene_option(scene.string(), *backend), *calibration_drops));
       }
     }
     std::vector<fs::path> states;
@@ -135,7 +138,7 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
     show_progress(done, total, terminal);
     while (!pending.empty() || !running.empty()) {
       while (!pending.empty() && int(running.size()) < *jobs) {
-        running[start_episode(pending.front(), scene, calibration)] = pending.front();
+        running[start_episode(pending.front(), scene, calibration, *backend)] = pending.front();
         pending.pop_front();
       }
       int status = 0;

@@ -13,8 +13,6 @@
 #include "clothloop/core/files.h"
 
 namespace clothloop::app {
-namespace {
-
 double mean(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;
@@ -29,9 +27,8 @@ double sample_sd(const std::vector<double>& v) {
   return std::sqrt(s / double(v.size() - 1));
 }
 
-std::string number(double v, int digits = 2) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "–"; }
+std::string number(double v, int digits) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "–"; }
 
-/// A table as CSV and Markdown: header, then rows of cells.
 void write_table(const std::filesystem::path& stem, const std::vector<std::string>& header,
                  const std::vector<std::vector<std::string>>& rows) {
   std::string csv, md = "|";
@@ -49,8 +46,6 @@ void write_table(const std::filesystem::path& stem, const std::vector<std::strin
   write_file_atomically(stem.string() + ".csv", csv);
   write_file_atomically(stem.string() + ".md", md);
 }
-
-}  // namespace
 
 BenchmarkEpisode read_benchmark_episode(const std::string& method, const std::string& experiment,
                                         const std::filesystem::path& episode_dir) {

@@ -15,6 +15,15 @@ struct BenchmarkEpisode {
   std::vector<double> wall_per_iteration_s;
 };
 
+/// Mean and sample standard deviation (NaN for too few values).
+double mean(const std::vector<double>& values);
+double sample_sd(const std::vector<double>& values);
+/// `v` with `digits` decimals, "–" when not finite.
+std::string number(double v, int digits = 2);
+/// A table as `stem`.csv and `stem`.md (written atomically): header, then rows of cells.
+void write_table(const std::filesystem::path& stem, const std::vector<std::string>& header,
+                 const std::vector<std::vector<std::string>>& rows);
+
 BenchmarkEpisode read_benchmark_episode(const std::string& method, const std::string& experiment,
                                         const std::filesystem::path& episode_dir);
 

@@ -2,6 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include "clothloop/core/errors.h"
+#include "clothloop/sim/constraints.h"
+
 namespace clothloop::app {
 
 void add_scene_option(CLI::App* cmd, std::string& scene_path) {
@@ -15,11 +18,30 @@ void add_state_options(CLI::App* cmd, StateOptions& options, bool required) {
   cmd->add_option("--scale", options.scale, "Scale the state's coordinates by this factor")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--place", options.place, "Recentre the state on the table and rest its lowest node on it");
+  cmd->add_option("--constraints", options.constraints,
+                  "Spring constraint file for the state's particles (rows 'a b rest_length kind'; "
+                  "default: springs derived from the grid or mesh)");
+}
+
+void add_backend_option(CLI::App* cmd, std::string& backend) {
+  cmd->add_option("--backend", backend, "Simulator: bullet or massspring (default: sim.backend of the scene)")
+      ->check(CLI::IsMember({"bullet", "massspring"}));
+}
+
+Scene load_scene_option(const std::string& scene_path, const std::string& backend) {
+  Scene scene = scene_or_default(scene_path);
+  if (!backend.empty()) scene.sim.backend = backend;
+  return scene;
 }
 
 ClothState load_state_option(const StateOptions& options, const Scene& scene) {
-  return load_state(options.path, ImportOptions{options.up[0], options.scale, options.place}, scene.cloth.mass,
-                    scene.cloth.thickness);
+  ClothState state = load_state(options.path, ImportOptions{options.up[0], options.scale, options.place},
+                                scene.cloth.mass, scene.cloth.thickness);
+  if (!options.constraints.empty()) {
+    if (options.path.empty()) throw InputError("--constraints needs --state (the particles the springs join)");
+    state.constraints = load_constraints(options.constraints, int(state.size()));
+  }
+  return state;
 }
 
 void configure_logging(const GlobalOptions& global) {

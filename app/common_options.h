@@ -16,11 +16,17 @@ struct StateOptions {
   std::string up = "z";
   double scale = 1.0;
   bool place = false;
+  std::string constraints;  ///< optional spring constraint file (docs/massspring.md)
 };
 
 void add_scene_option(CLI::App* cmd, std::string& scene_path);
+/// `--backend bullet|massspring`: overrides the scene's sim.backend (empty: keep it).
+void add_backend_option(CLI::App* cmd, std::string& backend);
+/// The scene at `scene_path` (or the embedded default) with the --backend override applied.
+Scene load_scene_option(const std::string& scene_path, const std::string& backend);
 void add_state_options(CLI::App* cmd, StateOptions& options, bool required);
-/// Loads the state with the scene's cloth mass and thickness for files that lack them.
+/// Loads the state with the scene's cloth mass and thickness for files that lack them, and
+/// its springs from --constraints when given.
 ClothState load_state_option(const StateOptions& options, const Scene& scene);
 /// Sets the spdlog level from --quiet / --verbose.
 void configure_logging(const GlobalOptions& global);

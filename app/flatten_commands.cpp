@@ -49,7 +49,9 @@ void add_flatten_commands(CLI::App& app, const GlobalOptions& global) {
     auto calibration = std::make_shared<std::string>();
     auto video = std::make_shared<bool>(false);
     auto images = std::make_shared<bool>(false);
+    auto backend = std::make_shared<std::string>();
     add_scene_option(cmd, *scene_path);
+    add_backend_option(cmd, *backend);
     add_state_options(cmd, *state, false);
     cmd->add_option("--method", *method, "geometry | clustering | random | corner (default: planner.method)");
     cmd->add_option("--out", *out, "Output folder")->required();
@@ -58,7 +60,7 @@ void add_flatten_commands(CLI::App& app, const GlobalOptions& global) {
     cmd->add_flag("--images", *images, "Write the depth image and overlay of every iteration");
     cmd->callback([=, &global] {
       configure_logging(global);
-      const Scene scene = scene_or_default(*scene_path);
+      const Scene scene = load_scene_option(*scene_path, *backend);
       EpisodeOptions options;
       options.method = method->empty() ? scene.planner.method : *method;
       check_method(options.method);
@@ -86,11 +88,13 @@ void add_flatten_commands(CLI::App& app, const GlobalOptions& global) {
                                           "perception, write video, log, plot, report and final state");
     auto scene_path = std::make_shared<std::string>();
     auto out = std::make_shared<std::string>("out/run");
+    auto backend = std::make_shared<std::string>();
     add_scene_option(cmd, *scene_path);
+    add_backend_option(cmd, *backend);
     cmd->add_option("--out", *out, "Output folder")->capture_default_str();
     cmd->callback([=, &global] {
       configure_logging(global);
-      const Scene scene = scene_or_default(*scene_path);
+      const Scene scene = load_scene_option(*scene_path, *backend);
       const std::filesystem::path dir = *out;
       const auto start = std::chrono::steady_clock::now();
       auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
@@ -117,12 +121,14 @@ void add_flatten_commands(CLI::App& app, const GlobalOptions& global) {
     auto scene_path = std::make_shared<std::string>();
     auto out = std::make_shared<std::string>();
     auto drops = std::make_shared<int>(20);
+    auto backend = std::make_shared<std::string>();
     add_scene_option(cmd, *scene_path);
+    add_backend_option(cmd, *backend);
     cmd->add_option("--out", *out, "Output JSON (default: <scene>.calibration.json beside the scene)");
     cmd->add_option("--drops", *drops, "Grasp-and-drops for the crumpled value")->capture_default_str()->check(CLI::Range(1, 100));
     cmd->callback([=, &global] {
       configure_logging(global);
-      const Scene scene = scene_or_default(*scene_path);
+      const Scene scene = load_scene_option(*scene_path, *backend);
       std::filesystem::path target = *out;
       if (target.empty()) {
         if (scene_path->empty()) throw InputError("calibrate: give --scene or --out (the default scene is embedded)");

@@ -18,7 +18,9 @@ void add_sim_commands(CLI::App& app, const GlobalOptions& global) {
     auto drops = std::make_shared<int>(-1);
     auto seed = std::make_shared<std::uint64_t>(0);
     auto has_seed = std::make_shared<bool>(false);
+    auto backend = std::make_shared<std::string>();
     add_scene_option(cmd, *scene_path);
+    add_backend_option(cmd, *backend);
     cmd->add_option("--drops", *drops, "Number of grasp-and-drops (default: crumple.drops of the scene)")
         ->check(CLI::Range(0, 20));
     cmd->add_option("--seed", *seed, "Random seed (default: sim.seed of the scene)")
@@ -26,7 +28,7 @@ void add_sim_commands(CLI::App& app, const GlobalOptions& global) {
     cmd->add_option("--out", *out, "Output state (.ply)")->required();
     cmd->callback([=, &global] {
       configure_logging(global);
-      const Scene scene = scene_or_default(*scene_path);
+      const Scene scene = load_scene_option(*scene_path, *backend);
       const int k = *drops >= 0 ? *drops : scene.crumple.drops;
       const std::uint64_t s = *has_seed ? *seed : scene.sim.seed;
       const auto start = std::chrono::steady_clock::now();
@@ -46,13 +48,15 @@ void add_sim_commands(CLI::App& app, const GlobalOptions& global) {
     auto out = std::make_shared<std::string>();
     auto duration = std::make_shared<double>(0);
     auto state = std::make_shared<StateOptions>();
+    auto backend = std::make_shared<std::string>();
     add_scene_option(cmd, *scene_path);
+    add_backend_option(cmd, *backend);
     add_state_options(cmd, *state, false);
     cmd->add_option("--time", *duration, "Simulated time to step (s)")->required()->check(CLI::Range(0.0, 3600.0));
     cmd->add_option("--out", *out, "Output state (.ply)")->required();
     cmd->callback([=, &global] {
       configure_logging(global);
-      const Scene scene = scene_or_default(*scene_path);
+      const Scene scene = load_scene_option(*scene_path, *backend);
       // Without a state: the scene's flat cloth 5 cm above the table.
       const ClothState initial = state->path.empty() ? flat_cloth(scene, 0.05) : load_state_option(*state, scene);
       const auto start = std::chrono::steady_clock::now();

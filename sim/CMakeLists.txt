@@ -7,6 +7,7 @@ add_library(clothloop_sim
   src/contact_layer.cpp
   src/massspring_simulator.cpp
   src/mesh_checks.cpp
+  src/physical_checks.cpp
   src/simulation_checks.cpp
   src/simulator.cpp
   src/state_io.cpp)

@@ -32,6 +32,9 @@ using Eigen::Vector3d;
 
 const Vector3d kGravity(0, 0, -9.81);
 constexpr double kTableThickness = 0.05;  // m: the same table box as the Bullet backend's
+/// Link passes alternated with the table contact while the cloth is at the table's edge
+/// (ContactLayer::set_table_link_rounds), the Bullet backend's value.
+constexpr int kEdgeLinkRounds = 10;
 
 /// A link of the cloth with its spring constant and the band its length must stay in.
 struct Spring {
@@ -150,6 +153,10 @@ MassSpringSimulator::MassSpringSimulator(const Scene& scene, const ClothState& i
   contact.cloth_friction = scene.cloth.friction;
   contact_ = std::make_unique<ContactLayer>(initial.mesh.faces, rest_positions(initial),
                                             typical_edge_length(initial, links_), contact);
+  // At the table's edge the band alone cannot hold a hanging part (it pulls the node at the
+  // edge into the table box, the box pushes it out sideways and its friction keeps it there):
+  // let the contact layer alternate link projections with the table, as for Bullet.
+  contact_->set_table_link_rounds(links_, kEdgeLinkRounds);
   explicit_ = params_.integrator == "explicit";
   substeps_ = explicit_ ? (params_.substeps > 0 ? params_.substeps : stable_substeps()) : 1;
   stats_.substeps = substeps_;
@@ -356,6 +363,10 @@ void MassSpringSimulator::step() {
   for (int pass = 0; pass < params_.contact_passes; ++pass) {
     place_held_nodes();
     enforce_band();
+    // A blown-up cloth must stop here with SimulationError, before the contact layer's spatial
+    // hash tries to cover positions kilometres apart.
+    check_finite(x_, time_ + dt_);
+    check_strain(x_, links_, time_ + dt_);
     mark_overstretched(x_, links_, kSelfCollisionReleaseStretch, exempt_);
     contact_->apply({x_, x_start_, v_, inverse_mass_, &exempt_}, dt_, 1.0);
   }

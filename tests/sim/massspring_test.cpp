@@ -293,6 +293,31 @@ TEST(MassSpringBackend, UnknownBackendAndBulletContactAreInputErrors) {
   EXPECT_THROW(make_simulator(scene, flat_cloth(scene, 0.0)), InputError);
 }
 
+/// Lifts corner node 0 by 48 cm in 1 s, then holds it for 1 s: the cloth hangs and swings.
+void lift_a_corner(ClothSimulator& sim) {
+  sim.grasp({0});
+  for (int k = 0; k < 240; ++k) {
+    sim.move_grasped({0, 0, 0.002});
+    sim.step();
+  }
+  run_for(sim, 1.0);
+}
+
+TEST(MassSpringBackend, ExplicitIntegratorBeyondItsStabilityLimitStopsWithASimulationError) {
+  // Too few substeps for the spring frequencies: the explicit run blows up, and the backend must
+  // report it as SimulationError (not run on, not fail elsewhere). With its automatic substeps
+  // the same motion runs through.
+  Scene scene = massspring_scene(20);
+  scene.massspring.integrator = "explicit";
+  scene.massspring.substeps = 2;
+  auto unstable = make_simulator(scene, flat_cloth(scene, 0.0));
+  EXPECT_THROW(lift_a_corner(*unstable), SimulationError);
+  scene.massspring.substeps = 0;
+  auto stable = make_simulator(scene, flat_cloth(scene, 0.0));
+  EXPECT_NO_THROW(lift_a_corner(*stable));
+  EXPECT_LT(max_structural_strain(stable->state()), scene.massspring.structural_limit + 0.01);
+}
+
 TEST(MassSpringBackend, ExplicitIntegratorIsStableWithItsAutomaticSubsteps) {
   Scene scene = massspring_scene(20);
   scene.massspring.integrator = "explicit";
@@ -304,6 +329,43 @@ TEST(MassSpringBackend, ExplicitIntegratorIsStableWithItsAutomaticSubsteps) {
     EXPECT_LE(x.z(), scene.cloth.thickness + 0.002);
   }
   EXPECT_LT(max_structural_strain(sim->state()), 0.05) << settled.max_speed;
+}
+
+}  // namespace
+}  // namespace clothloop
+
+namespace clothloop {
+namespace {
+
+/// The default cloth shifted so `overhang` metres of its width lie beyond the +x table edge.
+ClothState cloth_over_edge(const Scene& scene, double overhang) {
+  ClothState state = flat_cloth(scene, 0.0);
+  const double shift = scene.table.size[0] / 2 - scene.cloth.size[0] / 2 + overhang;
+  for (auto& x : state.mesh.positions) x.x() += shift;
+  return state;
+}
+
+/// Deepest a node lies inside the table box (m); ≤ 0 when none is inside.
+double deepest_inside_table(const ClothState& s, const Scene& scene) {
+  const double hx = scene.table.size[0] / 2, hy = scene.table.size[1] / 2;
+  double deepest = 0;
+  for (const auto& x : s.mesh.positions)
+    deepest = std::max(deepest, std::min({hx - std::abs(x.x()), hy - std::abs(x.y()), -x.z()}));
+  return deepest;
+}
+
+TEST(MassSpringTableEdge, OverhangingPartHangsBesideTheTableNotInsideIt) {
+  // The table is a box: 20 cm of cloth pushed over its edge hang down beside it, held by the
+  // band over the edge, and no node ends inside the box.
+  const Scene scene = massspring_scene(20);
+  auto sim = make_simulator(scene, cloth_over_edge(scene, 0.2));
+  run_for(*sim, 1.5);
+  const ClothState s = sim->state();
+  double lowest = 0;
+  for (const auto& x : s.mesh.positions) lowest = std::min(lowest, x.z());
+  EXPECT_LT(lowest, -0.1) << "the overhanging 20 cm should hang down";
+  EXPECT_LT(deepest_inside_table(s, scene), 0.001);
+  EXPECT_LT(max_structural_strain(s), scene.massspring.structural_limit + 0.01);
 }
 
 }  // namespace

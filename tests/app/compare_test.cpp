@@ -1,0 +1,71 @@
+// `clothloop compare`: both backends through the physical checks and the benchmark on a small
+// suite, side by side; a rerun resumes instead of recomputing.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "support/run_command.h"
+#include "support/temp_dir.h"
+
+namespace clothloop {
+namespace {
+
+using testing::read_bytes;
+using testing::run_clothloop;
+using testing::write_text;
+
+TEST(CompareCommand, ChecksAndBenchmarksBothBackendsSideBySide) {
+  const auto dir = testing::scratch_dir();
+  const auto suite = dir / "suite";
+  std::filesystem::create_directories(suite);
+  write_text(suite / "scene.yaml", "cloth: {resolution: [12, 12], size: [0.3, 0.3]}\nsim: {settle_max_time: 0.5}\n"
+                                   "planner: {max_iterations: 1}\n");
+  ASSERT_EQ(run_clothloop("crumple --scene " + (suite / "scene.yaml").string() + " --drops 1 --seed 4 --out " +
+                          (suite / "exp1.ply").string()).exit_code, 0);
+  const std::string compare = "compare --suite " + suite.string() + " --jobs 2 --out " + (dir / "cmp").string();
+  // A stored calibration, so neither backend spends time calibrating.
+  write_text(suite / "scene.calibration.json",
+             R"({"global": {"min": 0.0, "max": 3.0}, "local": {"min": 0.0, "max": 20000.0},)"
+             R"( "coverage": {"min": 1.0, "max": 0.3}, "flat_area_m2": 0.09})");
+  const auto result = run_clothloop(compare);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+
+  for (const char* backend : {"bullet", "massspring"}) {
+    const auto checks = nlohmann::json::parse(read_bytes(dir / "cmp" / ("checks_" + std::string(backend) + ".json")));
+    EXPECT_EQ(checks["backend"], backend);
+    // Both are real simulations of the same cloth: it rests on the table and does not
+    // pass through itself when folded; friction lands near Coulomb's law.
+    EXPECT_TRUE(checks["rest"]["settled"].get<bool>()) << backend;
+    EXPECT_GE(checks["rest"]["lowest_mm"].get<double>(), 0.0) << backend;
+    EXPECT_EQ(checks["fold"]["intersecting_triangle_pairs"].get<int>(), 0) << backend;
+    EXPECT_LT(checks["friction"]["relative_error"].get<double>(), 0.2) << backend;
+    EXPECT_GT(checks["ms_per_step"].get<double>(), 0.0) << backend;
+    EXPECT_TRUE(std::filesystem::exists(dir / "cmp" / backend / "episodes" / "geometry" / "exp1" / "summary.json"));
+  }
+  const std::string table = read_bytes(dir / "cmp" / "benchmark_comparison.md");
+  EXPECT_NE(table.find("| bullet | geometry |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| massspring | geometry |"), std::string::npos) << table;
+  EXPECT_NE(read_bytes(dir / "cmp" / "report.md").find("Physical checks"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "cmp" / "plots" / "geometry_exp1.png"));
+
+  // A rerun finds everything done.
+  const auto checks_time = std::filesystem::last_write_time(dir / "cmp" / "checks_massspring.json");
+  const auto rerun = run_clothloop(compare);
+  ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
+  EXPECT_EQ(std::filesystem::last_write_time(dir / "cmp" / "checks_massspring.json"), checks_time);
+  EXPECT_NE(rerun.output.find("1 already finished"), std::string::npos) << rerun.output;
+}
+
+TEST(CompareCommand, BadInputExitsWithCodeTwo) {
+  const auto dir = testing::scratch_dir();
+  EXPECT_EQ(run_clothloop("compare --suite " + (dir / "nowhere").string() + " --out " + (dir / "o").string()).exit_code, 2);
+  std::filesystem::create_directories(dir / "suite");
+  write_text(dir / "suite" / "scene.yaml", "cloth: {resolution: [8, 8]}\n");
+  const auto bad = run_clothloop("compare --suite " + (dir / "suite").string() + " --backends bullet,physx --out " +
+                                 (dir / "o").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("physx"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+}  // namespace clothloop
