@@ -49,6 +49,15 @@ void BM_StepCrumpled40x40MassSpring(benchmark::State& bench) {
 }
 BENCHMARK(BM_StepCrumpled40x40MassSpring)->Unit(benchmark::kMillisecond)->Iterations(480);
 
+/// The same with one contact pass per step (massspring.contact_passes: 1), the cheaper setting.
+void BM_StepCrumpled40x40MassSpringOnePass(benchmark::State& bench) {
+  Scene scene = massspring_scene();
+  scene.massspring.contact_passes = 1;
+  auto sim = make_simulator(scene, crumpled_cloth());
+  for (auto _ : bench) sim->step();
+}
+BENCHMARK(BM_StepCrumpled40x40MassSpringOnePass)->Unit(benchmark::kMillisecond)->Iterations(480);
+
 void BM_StepFlat40x40MassSpring(benchmark::State& bench) {
   const Scene scene = massspring_scene();
   auto sim = make_simulator(scene, flat_cloth(scene, 0.0));

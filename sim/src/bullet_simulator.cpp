@@ -199,6 +199,7 @@ void BulletClothSimulator::step() {
     x_[size_t(i)] = from_bt(nodes[i].m_x);
     v_[size_t(i)] = from_bt(nodes[i].m_v);
   }
+  check_finite(x_, time_ + dt_);  // blown up inside Bullet: stop before the contact layer
   mark_overstretched(x_, links_, kSelfCollisionReleaseStretch, exempt_);
   contact_->apply({x_, x_start_, v_, inverse_mass_, &exempt_}, dt_, damping_factor_);
   for (int i : held_) x_[size_t(i)] = x_start_[size_t(i)] + held_displacement_;  // exactly where put

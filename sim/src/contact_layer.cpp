@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <string>
+
+#include "clothloop/core/errors.h"
 
 namespace clothloop::sim_detail {
 namespace {
@@ -179,6 +182,11 @@ void ContactLayer::find_candidate_pairs(const ParticleView& p) {
                       (cell(box.max().y()) - cell(box.min().y()) + 1) *
                       (cell(box.max().z()) - cell(box.min().z()) + 1));
   }
+  // A cloth whose triangles span thousands of cells per triangle has blown up (or been
+  // given absurd positions): refuse rather than allocate without bound.
+  if (entries > 4096 * std::max<size_t>(face_count, 1))
+    throw SimulationError("the cloth blew up: its triangles span " + std::to_string(entries) +
+                          " spatial-hash cells");
   size_t buckets = 1;
   while (buckets < 2 * entries) buckets *= 2;
   auto bucket_of = [&](long ix, long iy, long iz) {

@@ -10,7 +10,8 @@
 //  2. Provot's inverse dynamics: every spring outside its band is brought back to it by moving
 //     its ends (held ends stay), Gauss–Seidel passes; velocities follow the corrected positions;
 //  3. the shared contact layer (contact_layer.h): table contact with Coulomb friction and
-//     self-collision, exactly as the Bullet backend uses it.
+//     self-collision, set up exactly as the Bullet backend sets it up.
+//  Steps 2 and 3 alternate `massspring.contact_passes` times (default 2), ending with contact.
 #include "massspring_simulator.h"
 
 #include <Eigen/Geometry>
@@ -60,6 +61,14 @@ std::vector<Spring> make_springs(const std::vector<Link>& links, const MassSprin
   return springs;
 }
 
+/// A spring's stiffness block K_s = along·d̂d̂ᵀ + across·I (see compute_stiffness_blocks).
+struct SpringStiffness {
+  Vector3d direction;  // d̂
+  double along = 0, across = 0;
+  Vector3d times(const Vector3d& y) const { return along * direction.dot(y) * direction + across * y; }
+  Matrix3d matrix() const { return along * direction * direction.transpose() + across * Matrix3d::Identity(); }
+};
+
 double dot(const std::vector<Vector3d>& u, const std::vector<Vector3d>& v) {
   double sum = 0;
   for (size_t i = 0; i < u.size(); ++i) sum += u[i].dot(v[i]);
@@ -96,7 +105,11 @@ class MassSpringSimulator final : public ClothSimulator {
   void enforce_band();
   void place_held_nodes();
   int stable_substeps() const;
+  /// Held by the gripper or pinned (massless): kinematic, out of the solve and the band.
   bool held(size_t i) const { return inverse_mass_[i] == 0; }
+  double free_inverse_mass(size_t i) const { return mass_[i] > 0 ? 1 / mass_[i] : 0.0; }
+  /// The velocity of a kinematic node this step: the gripper's, or zero for a pinned node.
+  Vector3d kinematic_velocity(size_t i) const { return gripped_[i] ? Vector3d(held_displacement_ / dt_) : Vector3d::Zero(); }
 
   MassSpringParams params_;
   double dt_, time_ = 0.0, damping_factor_, damping_rate_;
@@ -108,12 +121,15 @@ class MassSpringSimulator final : public ClothSimulator {
   Vector3d held_displacement_ = Vector3d::Zero();
   std::vector<Vector3d> x_, v_, external_;
   std::vector<double> mass_, inverse_mass_;
+  std::vector<char> gripped_;  // 1 = held by the gripper this step
   bool explicit_ = false;
   int substeps_ = 1;
   MassSpringStats stats_;
   // scratch reused across steps
   std::vector<Vector3d> x_start_, x_predicted_, force_, rhs_, dv_, r_, z_, p_, q_;
-  std::vector<Matrix3d> stiffness_, preconditioner_;
+  std::vector<SpringStiffness> stiffness_;
+  std::vector<Matrix3d> preconditioner_;
+  std::vector<int> band_moved_;  // per node: the last band pass that moved it
   std::vector<char> exempt_;
 };
 
@@ -133,11 +149,9 @@ MassSpringSimulator::MassSpringSimulator(const Scene& scene, const ClothState& i
     throw InputError("the initial cloth state has " + std::to_string(n) + " nodes but " +
                      std::to_string(v_.size()) + " velocities and " + std::to_string(mass_.size()) + " masses");
   inverse_mass_.resize(n);
-  for (size_t i = 0; i < n; ++i) {
-    // A massless node would be kinematic for ever; give it a tiny mass so CG stays well posed.
-    if (!(mass_[i] > 0)) mass_[i] = 1e-9;
-    inverse_mass_[i] = 1 / mass_[i];
-  }
+  gripped_.assign(n, 0);
+  // A node without mass is pinned where it is (inverse mass 0), as in the Bullet backend.
+  for (size_t i = 0; i < n; ++i) inverse_mass_[i] = free_inverse_mass(i);
   external_.assign(n, Vector3d::Zero());
   dv_.assign(n, Vector3d::Zero());
 
@@ -184,21 +198,21 @@ void MassSpringSimulator::add_forces(const std::vector<Vector3d>& x, std::vector
 /// K_s = −∂f_a/∂x_a of every spring at the start of the step:
 /// k (d̂d̂ᵀ + max(0, 1 − l0/|d|)(I − d̂d̂ᵀ)). The transverse term of a compressed spring is
 /// negative and would make the system indefinite; dropping it (Choi and Ko 2002) keeps
-/// M − dt² ∂f/∂x symmetric positive definite, so conjugate gradients apply.
+/// M − dt² ∂f/∂x symmetric positive definite, so conjugate gradients apply. Stored as
+/// K_s = along·d̂d̂ᵀ + across·I (4 numbers instead of 9).
 void MassSpringSimulator::compute_stiffness_blocks() {
   stiffness_.resize(springs_.size());
   for (size_t k = 0; k < springs_.size(); ++k) {
     const Spring& s = springs_[k];
     const Vector3d d = x_[size_t(s.a)] - x_[size_t(s.b)];
     const double length = d.norm();
+    SpringStiffness& K = stiffness_[k];
     if (length < 1e-12) {
-      stiffness_[k].setZero();
+      K = {Vector3d::Zero(), 0.0, 0.0};
       continue;
     }
-    const Vector3d u = d / length;
-    const Matrix3d along = u * u.transpose();
-    const double transverse = std::max(0.0, 1 - s.rest / length);
-    stiffness_[k] = s.stiffness * (along + transverse * (Matrix3d::Identity() - along));
+    const double across = s.stiffness * std::max(0.0, 1 - s.rest / length);
+    K = {d / length, s.stiffness - across, across};
   }
 }
 
@@ -207,7 +221,7 @@ void MassSpringSimulator::apply_stiffness(const std::vector<Vector3d>& y, std::v
   out.assign(y.size(), Vector3d::Zero());
   for (size_t k = 0; k < springs_.size(); ++k) {
     const Spring& s = springs_[k];
-    const Vector3d t = stiffness_[k] * (y[size_t(s.a)] - y[size_t(s.b)]);
+    const Vector3d t = stiffness_[k].times(y[size_t(s.a)] - y[size_t(s.b)]);
     out[size_t(s.a)] += t;
     out[size_t(s.b)] -= t;
   }
@@ -229,11 +243,12 @@ void MassSpringSimulator::solve_velocity_change() {
   const size_t n = x_.size();
   preconditioner_.assign(n, Matrix3d::Zero());
   for (size_t k = 0; k < springs_.size(); ++k) {
-    preconditioner_[size_t(springs_[k].a)] += stiffness_[k];
-    preconditioner_[size_t(springs_[k].b)] += stiffness_[k];
+    const Matrix3d block = stiffness_[k].matrix();
+    preconditioner_[size_t(springs_[k].a)] += block;
+    preconditioner_[size_t(springs_[k].b)] += block;
   }
   for (size_t i = 0; i < n; ++i)
-    preconditioner_[i] = (mass_[i] * Matrix3d::Identity() + dt_ * dt_ * preconditioner_[i]).inverse();
+    if (!held(i)) preconditioner_[i] = (mass_[i] * Matrix3d::Identity() + dt_ * dt_ * preconditioner_[i]).inverse();
   auto precondition = [&](const std::vector<Vector3d>& in, std::vector<Vector3d>& out) {
     out.resize(n);
     for (size_t i = 0; i < n; ++i) out[i] = held(i) ? Vector3d::Zero() : Vector3d(preconditioner_[i] * in[i]);
@@ -277,16 +292,17 @@ void MassSpringSimulator::solve_velocity_change() {
 /// update the contact layer assumes (it recomputes v as Δx/dt).
 void MassSpringSimulator::integrate_implicit() {
   const size_t n = x_.size();
-  const Vector3d held_velocity = held_displacement_ / dt_;
   add_forces(x_, force_);
   compute_stiffness_blocks();
   apply_stiffness(v_, rhs_);  // K v
-  for (size_t i = 0; i < n; ++i) rhs_[i] = dt_ * force_[i] - dt_ * dt_ * rhs_[i];
-  for (int i : held_) dv_[size_t(i)] = held_velocity - v_[size_t(i)];  // prescribed
+  for (size_t i = 0; i < n; ++i) {
+    rhs_[i] = dt_ * force_[i] - dt_ * dt_ * rhs_[i];
+    if (held(i)) dv_[i] = kinematic_velocity(i) - v_[i];  // prescribed
+  }
   solve_velocity_change();
   for (size_t i = 0; i < n; ++i) {
     // exp(−damping·dt) per step: v decays as exp(−damping·t), the cloth.damping contract
-    v_[i] = held(i) ? held_velocity : Vector3d(damping_factor_ * (v_[i] + dv_[i]));
+    v_[i] = held(i) ? kinematic_velocity(i) : Vector3d(damping_factor_ * (v_[i] + dv_[i]));
     x_[i] += dt_ * v_[i];
   }
 }
@@ -297,11 +313,10 @@ void MassSpringSimulator::integrate_implicit() {
 void MassSpringSimulator::integrate_explicit() {
   const size_t n = x_.size();
   const double h = dt_ / substeps_, damping = std::exp(-damping_rate_ * h);
-  const Vector3d held_velocity = held_displacement_ / dt_;
   for (int k = 0; k < substeps_; ++k) {
     add_forces(x_, force_);
     for (size_t i = 0; i < n; ++i) {
-      v_[i] = held(i) ? held_velocity : Vector3d(damping * (v_[i] + h * inverse_mass_[i] * force_[i]));
+      v_[i] = held(i) ? kinematic_velocity(i) : Vector3d(damping * (v_[i] + h * inverse_mass_[i] * force_[i]));
       x_[i] += h * v_[i];
     }
   }
@@ -317,7 +332,8 @@ int MassSpringSimulator::stable_substeps() const {
     row[size_t(s.b)] += 2 * s.stiffness;
   }
   double lambda = 0;
-  for (size_t i = 0; i < row.size(); ++i) lambda = std::max(lambda, row[i] / mass_[i]);
+  for (size_t i = 0; i < row.size(); ++i)
+    if (mass_[i] > 0) lambda = std::max(lambda, row[i] / mass_[i]);
   return std::max(1, int(std::ceil(dt_ * std::sqrt(lambda) / (0.8 * 2))));
 }
 
@@ -328,23 +344,27 @@ int MassSpringSimulator::stable_substeps() const {
 /// along the cloth; they stop early once every spring is within the band.
 void MassSpringSimulator::limit_strain() {
   constexpr double kTolerance = 1e-9;  // relative to the rest length
-  for (int pass = 0; pass < params_.limit_iterations; ++pass) {
+  // A spring satisfied when last checked stays so until one of its nodes moves: after the first
+  // pass only springs with a node moved in this or the previous pass are looked at again.
+  band_moved_.assign(x_.size(), 0);
+  for (int pass = 1; pass <= params_.limit_iterations; ++pass) {
     bool violated = false;
-    const bool forward = pass % 2 == 0;
+    const bool forward = pass % 2 == 1;
     for (size_t j = 0; j < springs_.size(); ++j) {
       const Spring& s = springs_[forward ? j : springs_.size() - 1 - j];
-      Vector3d& xa = x_[size_t(s.a)];
-      Vector3d& xb = x_[size_t(s.b)];
-      const Vector3d d = xa - xb;
+      const size_t a = size_t(s.a), b = size_t(s.b);
+      if (pass > 1 && std::max(band_moved_[a], band_moved_[b]) < pass - 1) continue;
+      const Vector3d d = x_[a] - x_[b];
       const double length = d.norm();
       const double target = std::clamp(length, s.shortest, s.longest);
       if (std::abs(length - target) <= kTolerance * s.rest || length < 1e-12) continue;
-      const double wa = inverse_mass_[size_t(s.a)], wb = inverse_mass_[size_t(s.b)];
+      const double wa = inverse_mass_[a], wb = inverse_mass_[b];
       if (wa + wb == 0) continue;
       violated = true;
       const Vector3d correction = ((length - target) / (length * (wa + wb))) * d;
-      xa -= wa * correction;
-      xb += wb * correction;
+      x_[a] -= wa * correction;
+      x_[b] += wb * correction;
+      band_moved_[a] = band_moved_[b] = pass;
     }
     if (!violated) break;
   }
@@ -419,11 +439,17 @@ void MassSpringSimulator::grasp(const std::vector<int>& nodes) {
   for (int i : nodes)
     if (i < 0 || size_t(i) >= x_.size()) throw std::invalid_argument("grasp: node " + std::to_string(i) + " does not exist");
   held_ = nodes;
-  for (int i : held_) inverse_mass_[size_t(i)] = 0;  // kinematic: only the gripper moves them
+  for (int i : held_) {
+    inverse_mass_[size_t(i)] = 0;  // kinematic: only the gripper moves them
+    gripped_[size_t(i)] = 1;
+  }
 }
 
 void MassSpringSimulator::release() {
-  for (int i : held_) inverse_mass_[size_t(i)] = 1 / mass_[size_t(i)];
+  for (int i : held_) {
+    inverse_mass_[size_t(i)] = free_inverse_mass(size_t(i));
+    gripped_[size_t(i)] = 0;
+  }
   held_.clear();
   held_displacement_.setZero();
 }

@@ -249,6 +249,23 @@ TEST(MassSpringGripper, HeldNodesGoExactlyWhereTheyArePut) {
   EXPECT_LT(sim->state().mesh.positions[5].z(), before.z() + 0.01);  // released: it fell back
 }
 
+TEST(MassSpringGripper, MasslessNodesArePinnedLikeInTheBulletBackend) {
+  const Scene scene = massspring_scene(10);
+  ClothState state = flat_cloth(scene, 0.3);
+  state.masses[0] = 0;  // a pin
+  auto sim = make_simulator(scene, state);
+  sim->grasp({9});
+  sim->move_grasped({0, 0, 0.01});
+  sim->step();
+  sim->release();
+  run_for(*sim, 0.5);
+  const ClothState s = sim->state();
+  EXPECT_EQ(s.mesh.positions[0], state.mesh.positions[0]);
+  EXPECT_EQ(s.velocities[0], Eigen::Vector3d::Zero());
+  EXPECT_LT(s.mesh.positions[99].z(), state.mesh.positions[99].z() - 0.2);  // the rest hangs down
+  EXPECT_TRUE(s.mesh.positions[5].allFinite());
+}
+
 TEST(MassSpringSolver, ImplicitSolveConvergesEveryStep) {
   const Scene scene = massspring_scene(20);
   auto sim = make_simulator(scene, flat_cloth(scene, 0.1));

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "clothloop/core/scene.h"
+#include "clothloop/sim/physical_checks.h"
 #include "clothloop/sim/simulator.h"
 
 namespace clothloop::fixtures {
@@ -36,29 +37,7 @@ inline std::unique_ptr<ClothSimulator> cloth_on_slope(Scene& scene, double tilt_
   return make_simulator(scene, flat_cloth(scene, 0.0));
 }
 
-/// The scene's cloth folded over along x: the left half flat on the table, the right half
-/// turned over a half circle of radius `radius` so it lies `2 radius` above the left half.
-/// Arc length along x is kept, so the links start at their rest lengths.
-inline ClothState folded_cloth(const Scene& scene, double radius) {
-  ClothState state = flat_cloth(scene, 0.0);
-  const double dx = state.rest_spacing[0], length = scene.cloth.size[0], r0 = scene.cloth.thickness / 2;
-  const double x0 = -length / 2, s_fold = (length - M_PI * radius) / 2, fold_x = x0 + s_fold;
-  for (int r = 0; r < state.mesh.rows; ++r)
-    for (int c = 0; c < state.mesh.cols; ++c) {
-      Eigen::Vector3d& p = state.mesh.positions[size_t(state.mesh.node(r, c))];
-      const double s = c * dx;
-      if (s <= s_fold) {
-        p.x() = x0 + s;
-      } else if (s <= s_fold + M_PI * radius) {
-        const double phi = (s - s_fold) / radius;
-        p.x() = fold_x + radius * std::sin(phi);
-        p.z() = r0 + radius * (1 - std::cos(phi));
-      } else {
-        p.x() = fold_x - (s - s_fold - M_PI * radius);
-        p.z() = r0 + 2 * radius;
-      }
-    }
-  return state;
-}
+/// The fold set-up is shared with the physical checks of `clothloop compare`.
+using clothloop::folded_cloth;
 
 }  // namespace clothloop::fixtures

@@ -4,42 +4,16 @@
 
 #include <cmath>
 
+#include "clothloop/sim/physical_checks.h"  // folded_cloth
 #include "clothloop/sim/simulator.h"
 #include "mesh_checks.h"  // sim/src
 
 namespace clothloop {
 namespace {
 
-/// The scene's cloth folded over along x: the left half flat on the table, the right half
-/// turned over a half circle of radius `radius` so it lies `2 radius` above the left half.
-/// Arc length along x is kept, so the links start at their rest lengths.
-ClothState folded_cloth(const Scene& scene, double radius, double& fold_x) {
-  ClothState state = flat_cloth(scene, 0.0);
-  const double dx = state.rest_spacing[0], length = scene.cloth.size[0], r0 = scene.cloth.thickness / 2;
-  const double x0 = -length / 2, s_fold = (length - M_PI * radius) / 2;
-  fold_x = x0 + s_fold;
-  for (int r = 0; r < state.mesh.rows; ++r)
-    for (int c = 0; c < state.mesh.cols; ++c) {
-      Eigen::Vector3d& p = state.mesh.positions[size_t(state.mesh.node(r, c))];
-      const double s = c * dx;
-      if (s <= s_fold) {
-        p.x() = x0 + s;
-      } else if (s <= s_fold + M_PI * radius) {
-        const double phi = (s - s_fold) / radius;
-        p.x() = fold_x + radius * std::sin(phi);
-        p.z() = r0 + radius * (1 - std::cos(phi));
-      } else {
-        p.x() = fold_x - (s - s_fold - M_PI * radius);
-        p.z() = r0 + 2 * radius;
-      }
-    }
-  return state;
-}
-
 TEST(SelfCollision, ClothFoldedInHalfSettlesAsTwoSeparateLayers) {
   const Scene scene = default_scene();
-  double fold_x = 0;
-  const ClothState folded = folded_cloth(scene, 0.005, fold_x);
+  const ClothState folded = folded_cloth(scene, 0.005);
   ASSERT_TRUE(sim_detail::self_intersections(folded.mesh).empty()) << "the initial fold must be clean";
   auto sim = make_simulator(scene, folded);
   settle(*sim, scene.sim);
@@ -77,8 +51,7 @@ TEST(SelfCollision, WithoutSelfCollisionTheFoldFallsThroughItself) {
   // the checker must see (so the test above can fail).
   Scene scene = default_scene();
   scene.cloth.self_collision = false;
-  double fold_x = 0;
-  auto sim = make_simulator(scene, folded_cloth(scene, 0.005, fold_x));
+  auto sim = make_simulator(scene, folded_cloth(scene, 0.005));
   run_for(*sim, 0.5);
   EXPECT_FALSE(sim_detail::self_intersections(sim->state().mesh).empty());
 }
