@@ -1,6 +1,5 @@
 // `clothloop bench`: every method from the same stored initial states (paper §4), episodes in
 // parallel processes, resumable, then the paper's tables and Figure-6-style plots.
-#include <spawn.h>
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,8 +18,6 @@
 #include "app/plots.h"
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
-
-extern char** environ;
 
 namespace clothloop::app {
 namespace {
@@ -51,18 +48,11 @@ std::vector<std::string> split(const std::string& text, char separator) {
 /// processes: Bullet soft bodies are not thread-safe, and a fresh process is bit-exact).
 pid_t start_episode(const Episode& e, const fs::path& scene, const fs::path& calibration, const std::string& backend) {
   fs::remove_all(e.out);  // an unfinished earlier attempt
-  const std::string exe = fs::read_symlink("/proc/self/exe").string();
-  std::vector<std::string> args{exe, "--quiet", "flatten", "--scene", scene.string(), "--state", e.state.string(),
+  std::vector<std::string> args{"--quiet", "flatten", "--scene", scene.string(), "--state", e.state.string(),
                                 "--method", e.method, "--out", e.out.string()};
   if (!calibration.empty()) args.insert(args.end(), {"--calibration", calibration.string()});
   if (!backend.empty()) args.insert(args.end(), {"--backend", backend});
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
-    throw std::runtime_error("cannot start " + exe);
-  return pid;
+  return start_self(args);
 }
 
 void show_progress(size_t done, size_t total, bool terminal) {

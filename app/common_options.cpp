@@ -1,9 +1,14 @@
 #include "app/common_options.h"
 
+#include <spawn.h>
 #include <spdlog/spdlog.h>
+
+#include <filesystem>
 
 #include "clothloop/core/errors.h"
 #include "clothloop/sim/constraints.h"
+
+extern char** environ;
 
 namespace clothloop::app {
 
@@ -42,6 +47,19 @@ ClothState load_state_option(const StateOptions& options, const Scene& scene) {
     state.constraints = load_constraints(options.constraints, int(state.size()));
   }
   return state;
+}
+
+int start_self(const std::vector<std::string>& args) {
+  const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
+  std::vector<std::string> all{exe};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
+    throw std::runtime_error("cannot start " + exe);
+  return pid;
 }
 
 void configure_logging(const GlobalOptions& global) {

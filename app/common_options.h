@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <string>
+#include <vector>
 
 #include "app/commands.h"
 #include "clothloop/core/scene.h"
@@ -28,6 +29,9 @@ void add_state_options(CLI::App* cmd, StateOptions& options, bool required);
 /// Loads the state with the scene's cloth mass and thickness for files that lack them, and
 /// its springs from --constraints when given.
 ClothState load_state_option(const StateOptions& options, const Scene& scene);
+/// Starts this program again as a child process with `args` (after the program name); returns
+/// its pid. Throws std::runtime_error if it cannot be started.
+int start_self(const std::vector<std::string>& args);
 /// Sets the spdlog level from --quiet / --verbose.
 void configure_logging(const GlobalOptions& global);
 

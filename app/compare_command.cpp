@@ -1,7 +1,6 @@
 // `clothloop compare`: the Bullet backend against the paper-style mass-spring backend (issue
 // #7) — the reference physical checks, and the benchmark from the same stored states on
 // each, side by side in report.md, comparison tables and per-experiment plots.
-#include <spawn.h>
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -20,8 +19,6 @@
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
 #include "clothloop/sim/physical_checks.h"
-
-extern char** environ;
 
 namespace clothloop::app {
 namespace {
@@ -70,18 +67,12 @@ nlohmann::json backend_checks(const fs::path& scene, const std::string& backend,
 
 /// Runs `clothloop bench` for one backend in a child process (it resumes on its own).
 void run_bench(const CompareOptions& o, const std::string& backend, const fs::path& bench_dir, bool quiet) {
-  const std::string exe = fs::read_symlink("/proc/self/exe").string();
-  std::vector<std::string> args{exe};
+  std::vector<std::string> args;
   if (quiet) args.push_back("--quiet");
   args.insert(args.end(), {"bench", "--suite", o.suite, "--methods", o.methods, "--backend", backend, "--out",
                            bench_dir.string()});
   if (o.jobs > 0) args.insert(args.end(), {"--jobs", std::to_string(o.jobs)});
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
-    throw std::runtime_error("cannot start " + exe);
+  const pid_t pid = start_self(args);
   int status = 0;
   if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
     throw std::runtime_error("the benchmark on " + backend + " failed; rerun compare to resume it");

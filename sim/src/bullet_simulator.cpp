@@ -18,15 +18,6 @@
 namespace clothloop::sim_detail {
 namespace {
 
-/// Depth of the table box below its top face (m); the renderer draws the same box.
-constexpr double kTableThickness = 0.05;
-
-/// Link passes alternated with the table contact while the cloth is at the table's edge
-/// (ContactLayer::set_table_link_rounds). 10 keeps a cloth draped over an edge below 10 %
-/// strain and lets a drag pull it back up without tearing (tests/sim/table_edge_test.cpp);
-/// with 4, 15 % strain was left and part of the cloth stayed hanging.
-constexpr int kEdgeLinkRounds = 10;
-
 btVector3 to_bt(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 Eigen::Vector3d from_bt(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
 
@@ -164,19 +155,7 @@ void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& ini
 
   for (size_t i = 0; i < n; ++i) cloth_->m_nodes[int(i)].m_v = to_bt(initial.velocities[i]);
 
-  ContactParams contact;
-  contact.table_contact = !bullet_contact;
-  contact.node_radius = scene.cloth.thickness / 2;
-  contact.table_friction = scene.table.friction;
-  contact.table_to_world = Eigen::AngleAxisd(scene.table.tilt_deg * M_PI / 180.0, Eigen::Vector3d::UnitX()).matrix();
-  contact.table_half_size = {scene.table.size[0] / 2, scene.table.size[1] / 2};
-  contact.table_thickness = kTableThickness;
-  contact.self_collision = scene.cloth.self_collision;
-  contact.layer_distance = scene.cloth.thickness;
-  contact.cloth_friction = scene.cloth.friction;
-  contact_ = std::make_unique<ContactLayer>(initial.mesh.faces, rest_positions(initial),
-                                            typical_edge_length(initial, links_), contact);
-  contact_->set_table_link_rounds(links_, kEdgeLinkRounds);
+  contact_ = make_contact_layer(scene, initial, links_, !bullet_contact);
 
   x_.resize(n);
   x_start_.resize(n);

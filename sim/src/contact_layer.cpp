@@ -7,6 +7,7 @@
 #include <string>
 
 #include "clothloop/core/errors.h"
+#include "simulation_checks.h"
 
 namespace clothloop::sim_detail {
 namespace {
@@ -59,6 +60,24 @@ Vector3d plane_barycentric(const Vector3d& p, const Vector3d& a, const Vector3d&
 }
 
 }  // namespace
+
+std::unique_ptr<ContactLayer> make_contact_layer(const Scene& scene, const ClothState& initial,
+                                                 const std::vector<Link>& links, bool table_contact) {
+  ContactParams contact;
+  contact.table_contact = table_contact;
+  contact.node_radius = scene.cloth.thickness / 2;
+  contact.table_friction = scene.table.friction;
+  contact.table_to_world = Eigen::AngleAxisd(scene.table.tilt_deg * M_PI / 180.0, Vector3d::UnitX()).matrix();
+  contact.table_half_size = {scene.table.size[0] / 2, scene.table.size[1] / 2};
+  contact.table_thickness = kTableThickness;
+  contact.self_collision = scene.cloth.self_collision;
+  contact.layer_distance = scene.cloth.thickness;
+  contact.cloth_friction = scene.cloth.friction;
+  auto layer = std::make_unique<ContactLayer>(initial.mesh.faces, rest_positions(initial),
+                                              typical_edge_length(initial, links), contact);
+  layer->set_table_link_rounds(links, kEdgeLinkRounds);
+  return layer;
+}
 
 ContactLayer::ContactLayer(std::vector<std::array<int, 3>> faces, std::vector<Vector3d> rest_positions,
                            double cell_size, ContactParams params)

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <unordered_map>
 #include <vector>
 
@@ -43,6 +44,23 @@ struct ParticleView {
   /// is the lesser evil than tearing the cloth apart.
   const std::vector<char>* exempt = nullptr;
 };
+
+/// Depth of the table box below its top face (m); Bullet's box and the renderer's are the same.
+constexpr double kTableThickness = 0.05;
+
+/// Link passes alternated with the table contact while the cloth is at the table's edge
+/// (ContactLayer::set_table_link_rounds). 10 keeps a cloth draped over an edge below 10 %
+/// strain and lets a drag pull it back up without tearing (tests/sim/table_edge_test.cpp);
+/// with 4, 15 % strain was left and part of the cloth stayed hanging.
+constexpr int kEdgeLinkRounds = 10;
+
+class ContactLayer;
+
+/// The contact layer of a scene's cloth, as both backends use it: table box with the scene's
+/// friction and tilt, self-collision at the cloth's thickness, edge link rounds over `links`.
+/// `table_contact` false leaves the table to the backend.
+std::unique_ptr<ContactLayer> make_contact_layer(const Scene& scene, const ClothState& initial,
+                                                 const std::vector<Link>& links, bool table_contact);
 
 class ContactLayer {
  public:

@@ -32,10 +32,6 @@ using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
 const Vector3d kGravity(0, 0, -9.81);
-constexpr double kTableThickness = 0.05;  // m: the same table box as the Bullet backend's
-/// Link passes alternated with the table contact while the cloth is at the table's edge
-/// (ContactLayer::set_table_link_rounds), the Bullet backend's value.
-constexpr int kEdgeLinkRounds = 10;
 
 /// A link of the cloth with its spring constant and the band its length must stay in.
 struct Spring {
@@ -155,22 +151,10 @@ MassSpringSimulator::MassSpringSimulator(const Scene& scene, const ClothState& i
   external_.assign(n, Vector3d::Zero());
   dv_.assign(n, Vector3d::Zero());
 
-  ContactParams contact;
-  contact.table_contact = true;
-  contact.node_radius = scene.cloth.thickness / 2;
-  contact.table_friction = scene.table.friction;
-  contact.table_to_world = Eigen::AngleAxisd(scene.table.tilt_deg * M_PI / 180.0, Vector3d::UnitX()).matrix();
-  contact.table_half_size = {scene.table.size[0] / 2, scene.table.size[1] / 2};
-  contact.table_thickness = kTableThickness;
-  contact.self_collision = scene.cloth.self_collision;
-  contact.layer_distance = scene.cloth.thickness;
-  contact.cloth_friction = scene.cloth.friction;
-  contact_ = std::make_unique<ContactLayer>(initial.mesh.faces, rest_positions(initial),
-                                            typical_edge_length(initial, links_), contact);
   // At the table's edge the band alone cannot hold a hanging part (it pulls the node at the
   // edge into the table box, the box pushes it out sideways and its friction keeps it there):
-  // let the contact layer alternate link projections with the table, as for Bullet.
-  contact_->set_table_link_rounds(links_, kEdgeLinkRounds);
+  // the contact layer alternates link projections with the table there, as for Bullet.
+  contact_ = make_contact_layer(scene, initial, links_, true);
   explicit_ = params_.integrator == "explicit";
   substeps_ = explicit_ ? (params_.substeps > 0 ? params_.substeps : stable_substeps()) : 1;
   stats_.substeps = substeps_;
