@@ -75,6 +75,26 @@ TEST(Cli, BadStatesExitWithCodeTwo) {
   expect_bad_input("simulate --state " + (dir / "nan.ply").string() + out, {"nan.ply:11", "not finite"});
 }
 
+TEST(Cli, ParticlesWithAConstraintFileSimulateOnEitherBackend) {
+  // Four particles in a 1 cm square joined by four structural springs and one diagonal:
+  // the paper's "3D cloth points and their spring constraints".
+  const auto dir = scratch_dir();
+  write_text(dir / "points.txt", "0 0 0.00 0.00 0.001\n0 1 0.01 0.00 0.001\n1 0 0.00 0.01 0.001\n1 1 0.01 0.01 0.001\n");
+  write_text(dir / "springs.txt", "# a b rest kind\n0 1 0.01 structural\n2 3 0.01 structural\n0 2 0.01 structural\n"
+                                  "1 3 0.01 structural\n0 3 0.0141421356 shear\n");
+  for (const char* backend : {"bullet", "massspring"}) {
+    const auto r = run_clothloop(std::string("simulate --backend ") + backend + " --state " +
+                                 (dir / "points.txt").string() + " --constraints " + (dir / "springs.txt").string() +
+                                 " --time 0.1 --out " + (dir / (std::string(backend) + ".ply")).string());
+    EXPECT_EQ(r.exit_code, 0) << backend << ": " << r.output;
+  }
+  write_text(dir / "bad.txt", "0 1 0.01 structural\n0 7 0.01 structural\n");
+  expect_bad_input("simulate --state " + (dir / "points.txt").string() + " --constraints " +
+                       (dir / "bad.txt").string() + " --time 0.01 --out " + (dir / "o.ply").string(),
+                   {"bad.txt:2"});
+  expect_bad_input("simulate --backend physx --time 0.01 --out " + (dir / "o.ply").string(), {"backend"});
+}
+
 TEST(Cli, EveryCommandHasHelp) {
   for (const char* command : {"", "crumple ", "simulate ", "run "}) {
     const auto result = run_clothloop(std::string(command) + "--help");
