@@ -15,9 +15,14 @@ fs::path temporary_beside(const fs::path& path) {
   if (path.has_parent_path()) fs::create_directories(path.parent_path());
   // The process id keeps parallel writers (benchmark workers) apart; the extension is kept
   // so libraries that pick a format from the name (OpenCV) still see it.
+  // (Built by appending: GCC 12 warns falsely (-Wrestrict) about "." + std::string.)
+  std::string name = ".";
+  name += path.stem().string();
+  name += ".tmp";
+  name += std::to_string(::getpid());
+  name += path.extension().string();
   fs::path temporary = path;
-  temporary.replace_filename("." + path.stem().string() + ".tmp" + std::to_string(::getpid()) +
-                             path.extension().string());
+  temporary.replace_filename(name);
   return temporary;
 }
 

@@ -98,6 +98,7 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
   // self-collision passes they do not move (weight 0), the upper layer moves instead. A last
   // table pass catches nodes the passes pushed into the table.
   if (params_.table_contact) {
+    // At the table's edge, link rounds alternate with the table (set_table_link_rounds).
     if (resolve_table_contact(p, dt) > 0) {
       for (int round = 0; round < link_rounds_; ++round) {
         project_links(p, p.inverse_mass);
