@@ -63,26 +63,9 @@ FoldCheck check_fold(const Scene& scene) {
   const ClothState s = sim->state();
   FoldCheck f;
   f.intersecting_triangle_pairs = int(sim_detail::self_intersections(s.mesh).size());
-  // Away from the crease, each upper node against the lower node nearest below it in x.
-  const double dx = s.rest_spacing[0];
-  const int crease_cols = int(std::ceil(M_PI * radius / dx)) + 3;
-  const int upper_from = s.mesh.cols / 2 + crease_cols, lower_to = s.mesh.cols / 2 - crease_cols;
-  int compared = 0, above = 0;
-  for (int r = 0; r < s.mesh.rows; ++r)
-    for (int cu = upper_from; cu < s.mesh.cols; ++cu) {
-      const Eigen::Vector3d& upper = s.mesh.positions[size_t(s.mesh.node(r, cu))];
-      int best = -1;
-      double best_distance = INFINITY;
-      for (int cl = 0; cl < lower_to; ++cl) {
-        const double d = std::abs(s.mesh.positions[size_t(s.mesh.node(r, cl))].x() - upper.x());
-        if (d < best_distance) best_distance = d, best = cl;
-      }
-      if (best < 0 || best_distance > dx) continue;
-      ++compared;
-      above += upper.z() > s.mesh.positions[size_t(s.mesh.node(r, best))].z() + 0.5 * scene.cloth.thickness;
-    }
-  f.compared_nodes = compared;
-  f.upper_layer_above = compared > 0 ? double(above) / compared : 0.0;
+  const FoldLayers layers = measure_fold_layers(s, radius, scene.cloth.thickness);
+  f.compared_nodes = layers.compared_nodes;
+  f.upper_layer_above = layers.compared_nodes > 0 ? double(layers.above) / layers.compared_nodes : 0.0;
   return f;
 }
 
@@ -137,6 +120,31 @@ ClothState folded_cloth(const Scene& scene, double radius) {
       }
     }
   return state;
+}
+
+FoldLayers measure_fold_layers(const ClothState& s, double radius, double thickness) {
+  const double dx = s.rest_spacing[0];
+  const int crease_cols = int(std::ceil(M_PI * radius / dx)) + 3;
+  const int upper_from = s.mesh.cols / 2 + crease_cols, lower_to = s.mesh.cols / 2 - crease_cols;
+  FoldLayers f;
+  for (int r = 0; r < s.mesh.rows; ++r)
+    for (int cu = upper_from; cu < s.mesh.cols; ++cu) {
+      ++f.upper_nodes;
+      const Eigen::Vector3d& upper = s.mesh.positions[size_t(s.mesh.node(r, cu))];
+      int best = -1;
+      double best_distance = INFINITY;
+      for (int cl = 0; cl < lower_to; ++cl) {
+        const double d = std::abs(s.mesh.positions[size_t(s.mesh.node(r, cl))].x() - upper.x());
+        if (d < best_distance) best_distance = d, best = cl;
+      }
+      if (best < 0 || best_distance > dx) continue;
+      const double gap = upper.z() - s.mesh.positions[size_t(s.mesh.node(r, best))].z();
+      ++f.compared_nodes;
+      f.above += gap > 0.5 * thickness;
+      f.min_gap = std::min(f.min_gap, gap);
+      f.max_gap = std::max(f.max_gap, gap);
+    }
+  return f;
 }
 
 PhysicalChecks run_physical_checks(const Scene& scene) {

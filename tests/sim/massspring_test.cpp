@@ -91,26 +91,10 @@ TEST(MassSpringSelfCollision, ClothFoldedInHalfSettlesAsTwoSeparateLayers) {
 
   // Where the layers overlap (away from the crease) every upper node lies above the lower node
   // nearest below it, and rests on it (not floating, not squashed into it).
-  const double dx = s.rest_spacing[0];
-  const int crease_cols = int(std::ceil(M_PI * radius / dx)) + 3;
-  const int upper_from = s.mesh.cols / 2 + crease_cols, lower_to = s.mesh.cols / 2 - crease_cols;
-  int compared = 0;
-  for (int r = 0; r < s.mesh.rows; ++r)
-    for (int cu = upper_from; cu < s.mesh.cols; ++cu) {
-      const Eigen::Vector3d& upper = s.mesh.positions[size_t(s.mesh.node(r, cu))];
-      int best = -1;
-      double best_distance = INFINITY;
-      for (int cl = 0; cl < lower_to; ++cl) {
-        const double d = std::abs(s.mesh.positions[size_t(s.mesh.node(r, cl))].x() - upper.x());
-        if (d < best_distance) best_distance = d, best = cl;
-      }
-      if (best < 0 || best_distance > dx) continue;
-      const Eigen::Vector3d& lower = s.mesh.positions[size_t(s.mesh.node(r, best))];
-      EXPECT_GT(upper.z(), lower.z() + 0.5 * scene.cloth.thickness) << "row " << r << " col " << cu;
-      EXPECT_LT(upper.z() - lower.z(), 0.006) << "row " << r << " col " << cu;
-      ++compared;
-    }
-  EXPECT_GT(compared, s.mesh.rows * (s.mesh.cols / 2 - crease_cols) / 2);
+  const FoldLayers layers = measure_fold_layers(s, radius, scene.cloth.thickness);
+  EXPECT_GT(layers.min_gap, 0.5 * scene.cloth.thickness);
+  EXPECT_LT(layers.max_gap, 0.006);
+  EXPECT_GT(layers.compared_nodes, layers.upper_nodes / 2);
 }
 
 TEST(MassSpringSelfCollision, WithoutSelfCollisionTheFoldFallsThroughItself) {
@@ -208,17 +192,9 @@ TEST(MassSpringDamping, HorizontalVelocityDecaysAsExpOfMinusDampingTimesT) {
   EXPECT_LT(sim->state().velocities[0].z(), -0.5 * kG * 0.25);
 }
 
-/// Pushes the middle of the −x border with `force` (N) for `duration` (s), dynamic nodes; returns
-/// how far that border point moved once the cloth settled.
+/// The force-mode push of the physics tests on a 20 × 20 mass-spring cloth.
 Eigen::Vector3d border_moved_by_force(const Eigen::Vector3d& force, double duration) {
-  const Scene scene = massspring_scene(20);
-  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
-  const ClothState start = sim->state();
-  const size_t edge_middle = size_t(scene.cloth.resolution[0] * (scene.cloth.resolution[1] / 2));
-  execute_force(*sim, scene.gripper, scene.cloth.thickness, start.mesh.positions[edge_middle].head<2>(), force,
-                duration);
-  settle(*sim, scene.sim);
-  return sim->state().mesh.positions[edge_middle] - start.mesh.positions[edge_middle];
+  return fixtures::border_moved_by_force(massspring_scene(20), force, duration).moved;
 }
 
 TEST(MassSpringGripper, ForceBelowTheClothsFrictionDoesNotSlideIt) {
@@ -354,22 +330,8 @@ TEST(MassSpringBackend, ExplicitIntegratorIsStableWithItsAutomaticSubsteps) {
 namespace clothloop {
 namespace {
 
-/// The default cloth shifted so `overhang` metres of its width lie beyond the +x table edge.
-ClothState cloth_over_edge(const Scene& scene, double overhang) {
-  ClothState state = flat_cloth(scene, 0.0);
-  const double shift = scene.table.size[0] / 2 - scene.cloth.size[0] / 2 + overhang;
-  for (auto& x : state.mesh.positions) x.x() += shift;
-  return state;
-}
-
-/// Deepest a node lies inside the table box (m); ≤ 0 when none is inside.
-double deepest_inside_table(const ClothState& s, const Scene& scene) {
-  const double hx = scene.table.size[0] / 2, hy = scene.table.size[1] / 2;
-  double deepest = 0;
-  for (const auto& x : s.mesh.positions)
-    deepest = std::max(deepest, std::min({hx - std::abs(x.x()), hy - std::abs(x.y()), -x.z()}));
-  return deepest;
-}
+using fixtures::cloth_over_edge;
+using fixtures::deepest_inside_table;
 
 TEST(MassSpringTableEdge, OverhangingPartHangsBesideTheTableNotInsideIt) {
   // The table is a box: 20 cm of cloth pushed over its edge hang down beside it, held by the

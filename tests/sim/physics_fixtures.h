@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -39,5 +40,38 @@ inline std::unique_ptr<ClothSimulator> cloth_on_slope(Scene& scene, double tilt_
 
 /// The fold set-up is shared with the physical checks of `clothloop compare`.
 using clothloop::folded_cloth;
+
+/// The scene's flat cloth shifted so `overhang` metres of its width lie beyond the +x table edge.
+inline ClothState cloth_over_edge(const Scene& scene, double overhang) {
+  ClothState state = flat_cloth(scene, 0.0);
+  const double shift = scene.table.size[0] / 2 - scene.cloth.size[0] / 2 + overhang;
+  for (auto& x : state.mesh.positions) x.x() += shift;
+  return state;
+}
+
+/// Deepest a node lies inside the (untilted) table box (m); ≤ 0 when none is inside.
+inline double deepest_inside_table(const ClothState& s, const Scene& scene) {
+  const double hx = scene.table.size[0] / 2, hy = scene.table.size[1] / 2;
+  double deepest = 0;
+  for (const auto& x : s.mesh.positions)
+    deepest = std::max(deepest, std::min({hx - std::abs(x.x()), hy - std::abs(x.y()), -x.z()}));
+  return deepest;
+}
+
+/// A force-mode push of the middle of the −x border with `force` (N) for `duration` (s), the
+/// nodes staying dynamic; how far that border point moved once the cloth settled.
+struct ForcePush {
+  Eigen::Vector3d moved;
+  SettleResult settled;
+};
+inline ForcePush border_moved_by_force(const Scene& scene, const Eigen::Vector3d& force, double duration) {
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+  const ClothState start = sim->state();
+  const size_t edge_middle = size_t(scene.cloth.resolution[0] * (scene.cloth.resolution[1] / 2));
+  execute_force(*sim, scene.gripper, scene.cloth.thickness, start.mesh.positions[edge_middle].head<2>(), force,
+                duration);
+  const SettleResult settled = settle(*sim, scene.sim);
+  return {sim->state().mesh.positions[edge_middle] - start.mesh.positions[edge_middle], settled};
+}
 
 }  // namespace clothloop::fixtures

@@ -7,17 +7,13 @@
 
 #include "clothloop/core/scene.h"
 #include "clothloop/sim/simulator.h"
+#include "physics_fixtures.h"
 
 namespace clothloop {
 namespace {
 
-constexpr double kG = 9.81;
-
-Eigen::Vector3d centre(const ClothState& s) {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto& x : s.mesh.positions) c += x;
-  return c / double(s.size());
-}
+using fixtures::centre;
+using fixtures::kG;
 
 TEST(Rest, FlatClothDroppedFromFiveCentimetresSettlesOnTheTable) {
   const Scene scene = default_scene();
@@ -103,18 +99,11 @@ TEST(Drag, CornerDraggedTenCentimetresAlongXEndsAtTheTarget) {
   EXPECT_GT((end.mesh.positions[far] - start.mesh.positions[far]).x(), 0.015);
 }
 
-/// Pushes the middle of the −x border with `force` (N) for `duration` (s); returns how far
-/// that border point moved once the cloth settled.
+/// The force-mode push of the default cloth; it must settle afterwards.
 Eigen::Vector3d border_moved_by_force(const Eigen::Vector3d& force, double duration) {
-  const Scene scene = default_scene();
-  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
-  const ClothState start = sim->state();
-  const size_t edge_middle = size_t(scene.cloth.resolution[0] * (scene.cloth.resolution[1] / 2));
-  execute_force(*sim, scene.gripper, scene.cloth.thickness, start.mesh.positions[edge_middle].head<2>(), force,
-                duration);
-  const SettleResult settled = settle(*sim, scene.sim);
-  EXPECT_TRUE(settled.settled) << "largest speed " << settled.max_speed;
-  return sim->state().mesh.positions[edge_middle] - start.mesh.positions[edge_middle];
+  const fixtures::ForcePush push = fixtures::border_moved_by_force(default_scene(), force, duration);
+  EXPECT_TRUE(push.settled.settled) << "largest speed " << push.settled.max_speed;
+  return push.moved;
 }
 
 TEST(Gripper, ForceBelowTheClothsFrictionDoesNotSlideIt) {

@@ -24,26 +24,10 @@ TEST(SelfCollision, ClothFoldedInHalfSettlesAsTwoSeparateLayers) {
 
   // Where the layers overlap (away from the crease) every upper node lies above the lower node
   // nearest below it, and rests on it (not floating, not squashed into it).
-  const double dx = s.rest_spacing[0];
-  const int crease_cols = int(std::ceil(M_PI * 0.005 / dx)) + 3;
-  const int upper_from = s.mesh.cols / 2 + crease_cols, lower_to = s.mesh.cols / 2 - crease_cols;
-  int compared = 0;
-  for (int r = 0; r < s.mesh.rows; ++r)
-    for (int cu = upper_from; cu < s.mesh.cols; ++cu) {
-      const Eigen::Vector3d& upper = s.mesh.positions[size_t(s.mesh.node(r, cu))];
-      int best = -1;
-      double best_distance = INFINITY;
-      for (int cl = 0; cl < lower_to; ++cl) {
-        const double d = std::abs(s.mesh.positions[size_t(s.mesh.node(r, cl))].x() - upper.x());
-        if (d < best_distance) best_distance = d, best = cl;
-      }
-      if (best < 0 || best_distance > dx) continue;
-      const Eigen::Vector3d& lower = s.mesh.positions[size_t(s.mesh.node(r, best))];
-      EXPECT_GT(upper.z(), lower.z() + 0.5 * scene.cloth.thickness) << "row " << r << " col " << cu;
-      EXPECT_LT(upper.z() - lower.z(), 0.006) << "row " << r << " col " << cu;
-      ++compared;
-    }
-  EXPECT_GT(compared, s.mesh.rows * (s.mesh.cols / 2 - crease_cols) / 2);
+  const FoldLayers layers = measure_fold_layers(s, 0.005, scene.cloth.thickness);
+  EXPECT_GT(layers.min_gap, 0.5 * scene.cloth.thickness);
+  EXPECT_LT(layers.max_gap, 0.006);
+  EXPECT_GT(layers.compared_nodes, layers.upper_nodes / 2);
 }
 
 TEST(SelfCollision, WithoutSelfCollisionTheFoldFallsThroughItself) {

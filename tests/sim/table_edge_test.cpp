@@ -7,29 +7,13 @@
 
 #include "clothloop/core/scene.h"
 #include "clothloop/sim/simulator.h"
+#include "physics_fixtures.h"
 
 namespace clothloop {
 namespace {
 
-/// The default cloth with its centre `overhang` metres beyond the +x table edge... minus:
-/// `overhang` is how much of the cloth's width lies beyond the edge before it drops.
-ClothState cloth_over_edge(const Scene& scene, double overhang) {
-  ClothState state = flat_cloth(scene, 0.0);
-  const double shift = scene.table.size[0] / 2 - scene.cloth.size[0] / 2 + overhang;
-  for (auto& x : state.mesh.positions) x.x() += shift;
-  return state;
-}
-
-/// Deepest a node lies inside the table box (m); ≤ 0 when none is inside.
-double deepest_inside_table(const ClothState& s, const Scene& scene) {
-  const double hx = scene.table.size[0] / 2, hy = scene.table.size[1] / 2;
-  double deepest = 0;
-  for (const auto& x : s.mesh.positions) {
-    const double depth = std::min({hx - std::abs(x.x()), hy - std::abs(x.y()), -x.z()});
-    deepest = std::max(deepest, depth);
-  }
-  return deepest;
-}
+using fixtures::cloth_over_edge;
+using fixtures::deepest_inside_table;
 
 TEST(TableEdge, OverhangingPartHangsBesideTheTableNotInsideIt) {
   const Scene scene = default_scene();

@@ -3,6 +3,7 @@
 // runs them; `clothloop compare` reports them side by side. Lengths in mm where named so.
 #pragma once
 
+#include <cmath>
 #include <string>
 
 #include "clothloop/core/scene.h"
@@ -27,6 +28,17 @@ struct FrictionCheck {
   double relative_error = 0;         ///< |measured − expected| / expected
   double stick_travel_mm = 0;        ///< centre travel in 2 s with μ = 0.5 (analytic: 0)
 };
+
+/// How the two layers of a settled folded_cloth() lie on each other, away from the crease:
+/// each upper-layer node against the lower-layer node of its row nearest to it in x.
+struct FoldLayers {
+  int upper_nodes = 0;       ///< upper-layer nodes away from the crease
+  int compared_nodes = 0;    ///< of those, the ones with a lower node within one edge length in x
+  int above = 0;             ///< compared nodes more than half a thickness above their lower node
+  double min_gap = INFINITY; ///< smallest upper − lower height over the compared nodes (m)
+  double max_gap = -INFINITY;///< largest (m)
+};
+FoldLayers measure_fold_layers(const ClothState& settled, double radius, double thickness);
 
 /// Half the cloth folded over the other half (5 mm crease radius), settled.
 struct FoldCheck {
