@@ -27,6 +27,15 @@ void BM_StepCrumpled40x40(benchmark::State& bench) {
 }
 BENCHMARK(BM_StepCrumpled40x40)->Unit(benchmark::kMillisecond)->Iterations(480);
 
+// The same without the crossing guard (cloth.crossing_guard: false): what the guard costs.
+void BM_StepCrumpled40x40NoGuard(benchmark::State& bench) {
+  Scene scene = default_scene();
+  scene.cloth.crossing_guard = false;
+  auto sim = make_simulator(scene, crumpled_cloth());
+  for (auto _ : bench) sim->step();
+}
+BENCHMARK(BM_StepCrumpled40x40NoGuard)->Unit(benchmark::kMillisecond)->Iterations(480);
+
 void BM_StepFlat40x40(benchmark::State& bench) {
   const Scene scene = default_scene();
   auto sim = make_simulator(scene, flat_cloth(scene, 0.0));

@@ -8,11 +8,14 @@ add_library(clothloop_sim
   src/cloth_state.cpp
   src/constraints.cpp
   src/contact_layer.cpp
+  src/crossing_guard.cpp
+  src/continuous_collision.cpp
   src/massspring_simulator.cpp
   src/mesh_checks.cpp
   src/physical_checks.cpp
   src/simulation_checks.cpp
   src/simulator.cpp
+  src/spatial_hash.cpp
   src/state_io.cpp
   src/state_report.cpp)
 target_include_directories(clothloop_sim

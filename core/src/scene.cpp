@@ -131,6 +131,7 @@ void read_cloth(Section s, ClothParams& p) {
   s.read("damping", p.damping);
   s.read("friction", p.friction);
   s.read("self_collision", p.self_collision);
+  s.read("crossing_guard", p.crossing_guard);
   s.reject_unknown_keys();
   // Physical bounds, so an absurd cloth is refused here rather than found as a blow-up.
   s.check("size", in_range(p.size[0], 0.01, 10) && in_range(p.size[1], 0.01, 10),

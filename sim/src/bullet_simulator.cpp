@@ -251,6 +251,7 @@ void BulletClothSimulator::set_positions_velocities(const std::vector<Eigen::Vec
     nodes[i].m_v = to_bt(velocities[size_t(i)]);
   }
   v_ = velocities;
+  contact_->positions_replaced();
 }
 
 void BulletClothSimulator::set_inverse_mass(int node, double inverse_mass) {

@@ -7,46 +7,13 @@
 #include <string>
 
 #include "clothloop/core/errors.h"
+#include "continuous_collision.h"
 #include "simulation_checks.h"
 
 namespace clothloop::sim_detail {
 namespace {
 
 using Eigen::Vector3d;
-
-/// Closest point of triangle (a, b, c) to p, as barycentric weights (Ericson, Real-Time
-/// Collision Detection, §5.1.5). `inside` tells whether it is interior (not on an edge).
-Vector3d closest_barycentric(const Vector3d& p, const Vector3d& a, const Vector3d& b,
-                             const Vector3d& c, bool& inside) {
-  inside = false;
-  const Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return {1, 0, 0};
-  const Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return {0, 1, 0};
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double t = d1 / (d1 - d3);
-    return {1 - t, t, 0};
-  }
-  const Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return {0, 0, 1};
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double t = d2 / (d2 - d6);
-    return {1 - t, 0, t};
-  }
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return {0, 1 - t, t};
-  }
-  const double denom = 1 / (va + vb + vc);
-  inside = true;
-  return {1 - (vb + vc) * denom, vb * denom, vc * denom};
-}
 
 /// Barycentric coordinates of the projection of p onto the plane of (a, b, c).
 Vector3d plane_barycentric(const Vector3d& p, const Vector3d& a, const Vector3d& b, const Vector3d& c) {
@@ -71,6 +38,7 @@ std::unique_ptr<ContactLayer> make_contact_layer(const Scene& scene, const Cloth
   contact.table_half_size = {scene.table.size[0] / 2, scene.table.size[1] / 2};
   contact.table_thickness = kTableThickness;
   contact.self_collision = scene.cloth.self_collision;
+  contact.crossing_guard = scene.cloth.crossing_guard;
   contact.layer_distance = scene.cloth.thickness;
   contact.cloth_friction = scene.cloth.friction;
   auto layer = std::make_unique<ContactLayer>(initial.mesh.faces, rest_positions(initial),
@@ -81,7 +49,13 @@ std::unique_ptr<ContactLayer> make_contact_layer(const Scene& scene, const Cloth
 
 ContactLayer::ContactLayer(std::vector<std::array<int, 3>> faces, std::vector<Vector3d> rest_positions,
                            double cell_size, ContactParams params)
-    : faces_(std::move(faces)), rest_(std::move(rest_positions)), cell_size_(cell_size), params_(params) {}
+    : faces_(std::move(faces)),
+      rest_(std::move(rest_positions)),
+      cell_size_(cell_size),
+      params_(params),
+      face_hash_(cell_size),
+      guard_(faces_, cell_size, params.guard_tolerance * params.layer_distance,
+             params.guard_separation * params.layer_distance) {}
 
 bool ContactLayer::near_in_rest(int node, const std::array<int, 3>& face) const {
   const double limit = kNearRestCells * cell_size_;
@@ -108,14 +82,14 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
     }
   }
   if (params_.self_collision && !faces_.empty()) {
-    weight_ = p.inverse_mass;
-    for (size_t i = 0; i < n; ++i)
-      if (on_table_[i]) weight_[i] = 0;
     find_candidate_pairs(p);
     crossings_now_.clear();
     for (int k = 0; k < params_.self_iterations; ++k) resolve_self_collisions(p);
     update_tangles();
     if (params_.table_contact) resolve_table_contact(p, dt);
+    // Last: whatever the passes left, the cloth must not pass through itself this step.
+    if (params_.crossing_guard)
+      guard_.apply(p.x, p.x_start, p.inverse_mass, {on_table_, params_.table_to_world.col(2)}, touched_);
   }
   // Velocities follow the corrected displacement (v = scale · Δx / dt); a node resting on the
   // table keeps no velocity into it.
@@ -196,15 +170,13 @@ void ContactLayer::check_cell_range(const ParticleView& p) const {
 }
 
 // Broad phase: a spatial hash of every face's swept box (start and end of the step, grown by
-// the layer distance), bucketed by counting sort, queried with every node's swept box; pairs
-// whose boxes do not overlap are dropped here.
+// the layer distance), queried with every node's swept box; pairs whose boxes do not overlap
+// are dropped here.
 void ContactLayer::find_candidate_pairs(const ParticleView& p) {
-  const double h = params_.layer_distance, inv = 1.0 / cell_size_;
-  check_cell_range(p);  // after this, every cell index below fits a long with room to spare
-  auto cell = [&](double v) { return long(std::floor(v * inv)); };
+  const double h = params_.layer_distance;
+  check_cell_range(p);  // after this, every hash cell index fits a long with room to spare
   const size_t face_count = faces_.size();
   face_boxes_.resize(face_count);
-  size_t entries = 0;
   for (size_t f = 0; f < face_count; ++f) {
     Eigen::AlignedBox3d box;
     for (int k : faces_[f]) {
@@ -214,50 +186,20 @@ void ContactLayer::find_candidate_pairs(const ParticleView& p) {
     box.min().array() -= h;
     box.max().array() += h;
     face_boxes_[f] = box;
-    // Counted in double: the product of three spans may exceed any integer type.
-    const double cells = double(cell(box.max().x()) - cell(box.min().x()) + 1) *
-                         double(cell(box.max().y()) - cell(box.min().y()) + 1) *
-                         double(cell(box.max().z()) - cell(box.min().z()) + 1);
-    // A cloth whose triangles span thousands of cells per triangle has blown up (or been
-    // given absurd positions): refuse rather than allocate without bound.
-    if (double(entries) + cells > 4096.0 * double(std::max<size_t>(face_count, 1)))
-      throw SimulationError("the cloth blew up: its triangles span more than " +
-                            std::to_string(4096 * std::max<size_t>(face_count, 1)) + " spatial-hash cells");
-    entries += size_t(cells);
   }
-  size_t buckets = 1;
-  while (buckets < 2 * entries) buckets *= 2;
-  auto bucket_of = [&](long ix, long iy, long iz) {
-    return size_t((std::uint64_t(ix) * 73856093u) ^ (std::uint64_t(iy) * 19349663u) ^ (std::uint64_t(iz) * 83492791u)) &
-           (buckets - 1);
-  };
-  auto for_each_cell = [&](const Eigen::AlignedBox3d& box, auto&& visit) {
-    for (long ix = cell(box.min().x()); ix <= cell(box.max().x()); ++ix)
-      for (long iy = cell(box.min().y()); iy <= cell(box.max().y()); ++iy)
-        for (long iz = cell(box.min().z()); iz <= cell(box.max().z()); ++iz) visit(bucket_of(ix, iy, iz));
-  };
-  bucket_start_.assign(buckets + 1, 0);
-  for (size_t f = 0; f < face_count; ++f) for_each_cell(face_boxes_[f], [&](size_t b) { ++bucket_start_[b + 1]; });
-  for (size_t b = 0; b < buckets; ++b) bucket_start_[b + 1] += bucket_start_[b];
-  bucket_faces_.resize(entries);
-  bucket_fill_.assign(bucket_start_.begin(), bucket_start_.end() - 1);
-  for (size_t f = 0; f < face_count; ++f)
-    for_each_cell(face_boxes_[f], [&](size_t b) { bucket_faces_[bucket_fill_[b]++] = int(f); });
+  face_hash_.build(face_boxes_);
 
   pairs_.clear();
   seen_face_.assign(face_count, -1);
   for (int i = 0; i < int(p.x.size()); ++i) {
     Eigen::AlignedBox3d box(p.x[size_t(i)]);
     box.extend(p.x_start[size_t(i)]);
-    for_each_cell(box, [&](size_t b) {
-      for (size_t e = bucket_start_[b]; e < bucket_start_[b + 1]; ++e) {
-        const int f = bucket_faces_[e];
-        const auto& face = faces_[size_t(f)];
-        if (seen_face_[size_t(f)] == i || face[0] == i || face[1] == i || face[2] == i) continue;
-        seen_face_[size_t(f)] = i;
-        if (!face_boxes_[size_t(f)].intersects(box)) continue;
-        pairs_.push_back({i, f, near_in_rest(i, face)});
-      }
+    face_hash_.for_each_candidate(box, [&](int f) {
+      const auto& face = faces_[size_t(f)];
+      if (seen_face_[size_t(f)] == i || face[0] == i || face[1] == i || face[2] == i) return;
+      seen_face_[size_t(f)] = i;
+      if (!face_boxes_[size_t(f)].intersects(box)) return;
+      pairs_.push_back({i, f, near_in_rest(i, face)});
     });
   }
 }
@@ -326,11 +268,12 @@ std::optional<Separation> node_face_separation(const Vector3d& x, const Vector3d
 // correction (Bridson et al. 2002, §7.2).
 void ContactLayer::resolve_self_collisions(ParticleView& p) {
   const double h = params_.layer_distance, mu = params_.cloth_friction;
-  const auto& w = weight_;
+  const TableSupport support{on_table_, params_.table_to_world.col(2)};
   for (const Pair& pair : pairs_) {
     const size_t i = size_t(pair.node);
     const auto& face = faces_[size_t(pair.face)];
     const size_t ia = size_t(face[0]), ib = size_t(face[1]), ic = size_t(face[2]);
+    const auto& w = p.inverse_mass;
     if (w[i] == 0 && w[ia] == 0 && w[ib] == 0 && w[ic] == 0) continue;
     if (p.exempt && ((*p.exempt)[i] || (*p.exempt)[ia] || (*p.exempt)[ib] || (*p.exempt)[ic])) continue;
     const bool tangled = is_tangled(pair);
@@ -339,8 +282,11 @@ void ContactLayer::resolve_self_collisions(ParticleView& p) {
     if (!s || s->violation <= 0) continue;
     if (s->undoes_crossing || tangled) crossings_now_.push_back(pair_key(pair));
     const Vector3d& bary = s->bary;
-    const double denominator =
-        w[i] + bary[0] * bary[0] * w[ia] + bary[1] * bary[1] * w[ib] + bary[2] * bary[2] * w[ic];
+    // The node moves along the direction, the face against it; a node lying on the table may
+    // be lifted off it (a layer landing on it), not pushed into it.
+    const double wi = support.weight(i, w, s->direction), wa = support.weight(ia, w, -s->direction),
+                 wb = support.weight(ib, w, -s->direction), wc = support.weight(ic, w, -s->direction);
+    const double denominator = wi + bary[0] * bary[0] * wa + bary[1] * bary[1] * wb + bary[2] * bary[2] * wc;
     if (denominator <= 0) continue;
     // relative tangential slip over the step, before the correction
     const Vector3d slip = (p.x[i] - p.x_start[i]) - bary[0] * (p.x[ia] - p.x_start[ia]) -
@@ -353,14 +299,13 @@ void ContactLayer::resolve_self_collisions(ParticleView& p) {
     // A face vertex with a small barycentric weight would move by correction / weight when
     // the others cannot move (held, or lying on the table): cap every displacement at the
     // correction itself, leaving the rest to the next pass or step.
-    const double largest_move =
-        std::max({w[i], bary[0] * w[ia], bary[1] * w[ib], bary[2] * w[ic]}) * step.norm();
+    const double largest_move = std::max({wi, bary[0] * wa, bary[1] * wb, bary[2] * wc}) * step.norm();
     const double allowed = correction.norm();
     if (largest_move > allowed) step *= allowed / largest_move;
-    p.x[i] += w[i] * step;
-    p.x[ia] -= bary[0] * w[ia] * step;
-    p.x[ib] -= bary[1] * w[ib] * step;
-    p.x[ic] -= bary[2] * w[ic] * step;
+    p.x[i] += wi * step;
+    p.x[ia] -= bary[0] * wa * step;
+    p.x[ib] -= bary[1] * wb * step;
+    p.x[ic] -= bary[2] * wc * step;
     touched_[i] = touched_[ia] = touched_[ib] = touched_[ic] = 1;
   }
 }

@@ -17,6 +17,8 @@
 #include <vector>
 
 #include "cloth_links.h"
+#include "crossing_guard.h"
+#include "spatial_hash.h"
 
 namespace clothloop::sim_detail {
 
@@ -31,6 +33,13 @@ struct ContactParams {
   double layer_distance = 0.002;             ///< m: closest allowed node–triangle distance
   double cloth_friction = 0.5;               ///< cloth–cloth μ
   int self_iterations = 2;                   ///< passes over the candidate pairs per step
+  /// Closest approach (as a fraction of the layer distance) that the crossing guard counts as
+  /// touching when it looks for pairs passing through each other (crossing_guard.h).
+  bool crossing_guard = true;                ///< the continuous check after the passes
+  double guard_tolerance = 0.05;
+  /// How far apart (fraction of the layer distance) the guard leaves a pair it pushes apart; the
+  /// passes of the next step restore the full layer distance. Small keeps its broad phase tight.
+  double guard_separation = 0.25;
 };
 
 /// Node positions at the start and end of a step, velocities, inverse masses (0 = held).
@@ -75,6 +84,11 @@ class ContactLayer {
 
   const ContactParams& params() const { return params_; }
 
+  /// The backend replaced the positions (a restored state): the crossing guard looks for
+  /// intersecting triangles again on the next step.
+  void positions_replaced() { guard_.positions_replaced(); }
+  const GuardStats& guard_stats() const { return guard_.stats(); }
+
   /// While the cloth touches the table at its edge (part of it may hang over), alternates
   /// `rounds` passes over the structural and shear `links` (distance projections) with the
   /// table contact after the backend's own solve. The links then pull the nodes at the edge
@@ -112,11 +126,10 @@ class ContactLayer {
   ContactParams params_;
   // scratch reused across steps
   std::vector<Eigen::AlignedBox3d> face_boxes_;
-  std::vector<size_t> bucket_start_, bucket_fill_;
-  std::vector<int> bucket_faces_;
+  SpatialHash face_hash_;
+  CrossingGuard guard_;
   std::vector<Pair> pairs_;
   std::vector<int> seen_face_;
-  std::vector<double> weight_;  // inverse masses in the self-collision passes
   std::vector<char> touched_, on_table_;
   std::vector<Link> round_links_;
   int link_rounds_ = 0;

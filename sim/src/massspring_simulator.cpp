@@ -454,6 +454,7 @@ void MassSpringSimulator::set_positions_velocities(const std::vector<Vector3d>& 
   x_ = positions;
   v_ = velocities;
   std::fill(dv_.begin(), dv_.end(), Vector3d::Zero());  // the warm start belongs to the old motion
+  contact_->positions_replaced();
 }
 
 void MassSpringSimulator::grasp(const std::vector<int>& nodes) {

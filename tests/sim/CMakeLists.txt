@@ -4,3 +4,9 @@ clothloop_test(sim_tests
   LIBS clothloop_sim PkgConfig::BULLET
   LABELS sanitize)
 target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)  # internals under test
+
+# Seeded crumples checked for self-intersection: minutes of simulation, not in the sanitizer
+# subset (tests/sim/crumple).
+clothloop_test(sim_crumple_tests
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/crumple/crumple_integrity_test.cpp
+  LIBS clothloop_sim)

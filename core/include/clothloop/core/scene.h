@@ -26,6 +26,10 @@ struct ClothParams {
   FabricMaterial fabric;                 ///< the material both backends simulate
   double friction = 0.5;                 ///< cloth–cloth Coulomb μ (self-collision)
   bool self_collision = true;
+  /// With self_collision: check every step continuously so the cloth never passes through
+  /// itself (sim/src/crossing_guard.h); false leaves only the proximity passes (faster, but a
+  /// crumple can end with intersecting triangles).
+  bool crossing_guard = true;
   // Expert, Bullet only, resolution-dependent (docs/scenes.md):
   std::optional<double> stretch;         ///< structural link stiffness kLST in (0, 1]; unset: from fabric
   std::optional<double> shear;           ///< shear link kLST in [0, 1]; unset: from fabric

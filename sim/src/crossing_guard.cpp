@@ -1,0 +1,355 @@
+#include "crossing_guard.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "clothloop/core/cloth_mesh.h"
+#include "mesh_checks.h"
+
+namespace clothloop::sim_detail {
+namespace {
+
+using Eigen::Vector3d;
+
+/// Rounds before the guard gives up on a step. Each round only revisits pairs with a node that
+/// changed in the round before, so rounds are cheap; freezing always ends in finitely many.
+constexpr int kMaxRounds = 100;
+
+Motion motion(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start, int node) {
+  return {x_start[size_t(node)], x[size_t(node)]};
+}
+
+}  // namespace
+
+CrossingGuard::CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_size, double tolerance,
+                             double separation)
+    : faces_(std::move(faces)),
+      tolerance_(tolerance),
+      separation_(separation),
+      face_hash_(cell_size),
+      edge_hash_(cell_size) {
+  std::map<std::array<int, 2>, int> edge_index;  // ordered: edge numbering is deterministic
+  for (const auto& f : faces_) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = f[size_t(k)], b = f[size_t((k + 1) % 3)];
+      const std::array<int, 2> key{std::min(a, b), std::max(a, b)};
+      if (edge_index.emplace(key, int(edges_.size())).second) edges_.push_back(key);
+    }
+  }
+}
+
+// Nodes of triangles that intersect at the start of the step: crossings among them are old
+// (the state came with them); the guard leaves them alone so the cloth can still untangle.
+void CrossingGuard::find_tangled_nodes(const std::vector<Vector3d>& x_start) {
+  ClothMesh mesh;
+  mesh.positions = x_start;
+  mesh.faces = faces_;
+  tangled_.assign(x_start.size(), 0);
+  for (const auto& pair : self_intersections(mesh))
+    for (int f : pair)
+      for (int k : faces_[size_t(f)]) tangled_[size_t(k)] = 1;
+}
+
+// Broad phase, kept across steps (the pairs of a cloth change slowly): boxes of every face and
+// every edge around reference positions r (the nodes' positions when it ran), each grown by the
+// largest margin m of its nodes, in spatial hashes, queried with the nodes' boxes (vertex–face
+// pairs) and the edges' (edge–edge pairs). While every node's x_start and x stay within
+// m − tolerance of its r, every pair whose swept boxes come within the tolerance of each other
+// is among them (candidates_cover).
+void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
+  const size_t n = x.size();
+  // Each node's room: its step's own motion twice over (the next step may go as far again) and
+  // at least kMinimumMargin, so a settling cloth keeps its pairs for many steps while a falling
+  // part does not widen the boxes of the parts at rest.
+  reference_ = x;
+  margin_.resize(n);
+  for (size_t i = 0; i < n; ++i) margin_[i] = tolerance_ + std::max(kMinimumMargin, 2 * (x[i] - x_start[i]).norm());
+  auto box_of = [&](std::initializer_list<int> nodes) {
+    Eigen::AlignedBox3d box;
+    double grow = 0;
+    for (int k : nodes) {
+      box.extend(reference_[size_t(k)]);
+      grow = std::max(grow, margin_[size_t(k)]);
+    }
+    box.min().array() -= grow;
+    box.max().array() += grow;
+    return box;
+  };
+  face_boxes_.resize(faces_.size());
+  for (size_t f = 0; f < faces_.size(); ++f) face_boxes_[f] = box_of({faces_[f][0], faces_[f][1], faces_[f][2]});
+  edge_boxes_.resize(edges_.size());
+  for (size_t e = 0; e < edges_.size(); ++e) edge_boxes_[e] = box_of({edges_[e][0], edges_[e][1]});
+  face_hash_.build(face_boxes_);
+  edge_hash_.build(edge_boxes_);
+  ++stats_.broad_phases;
+
+  vertex_faces_.clear();
+  seen_.assign(std::max(faces_.size(), edges_.size()), -1);
+  for (int i = 0; i < int(n); ++i) {
+    const Eigen::AlignedBox3d box = box_of({i});
+    face_hash_.for_each_candidate(box, [&](int f) {
+      const auto& face = faces_[size_t(f)];
+      if (seen_[size_t(f)] == i) return;
+      seen_[size_t(f)] = i;
+      if (face[0] == i || face[1] == i || face[2] == i) return;
+      if (face_boxes_[size_t(f)].intersects(box)) vertex_faces_.push_back({i, f});
+    });
+  }
+  edge_edges_.clear();
+  seen_.assign(edges_.size(), -1);
+  for (int e = 0; e < int(edges_.size()); ++e) {
+    const auto [a, b] = edges_[size_t(e)];
+    const Eigen::AlignedBox3d& box = edge_boxes_[size_t(e)];
+    edge_hash_.for_each_candidate(box, [&](int other) {
+      if (other <= e || seen_[size_t(other)] == e) return;  // each pair once, as (lower, higher)
+      seen_[size_t(other)] = e;
+      const auto [c, d] = edges_[size_t(other)];
+      if (c == a || c == b || d == a || d == b) return;
+      if (edge_boxes_[size_t(other)].intersects(box)) edge_edges_.push_back({e, other});
+    });
+  }
+  stats_.vertex_face_pairs += long(vertex_faces_.size());
+  stats_.edge_edge_pairs += long(edge_edges_.size());
+}
+
+std::optional<Impact> CrossingGuard::impact(const VertexFace& pair, const std::vector<Vector3d>& x,
+                                            const std::vector<Vector3d>& x_start) const {
+  const auto& f = faces_[size_t(pair.face)];
+  return vertex_face_impact(motion(x, x_start, pair.node), motion(x, x_start, f[0]), motion(x, x_start, f[1]),
+                            motion(x, x_start, f[2]), tolerance_);
+}
+
+std::optional<Impact> CrossingGuard::impact(const EdgeEdge& pair, const std::vector<Vector3d>& x,
+                                            const std::vector<Vector3d>& x_start) const {
+  const auto& e = edges_[size_t(pair.edge)];
+  const auto& g = edges_[size_t(pair.other)];
+  return edge_edge_impact(motion(x, x_start, e[0]), motion(x, x_start, e[1]), motion(x, x_start, g[0]),
+                          motion(x, x_start, g[1]), tolerance_);
+}
+
+std::array<int, 4> CrossingGuard::nodes(const VertexFace& pair) const {
+  const auto& f = faces_[size_t(pair.face)];
+  return {pair.node, f[0], f[1], f[2]};
+}
+
+std::array<int, 4> CrossingGuard::nodes(const EdgeEdge& pair) const {
+  const auto& e = edges_[size_t(pair.edge)];
+  const auto& g = edges_[size_t(pair.other)];
+  return {e[0], e[1], g[0], g[1]};
+}
+
+// An inelastic impact as a position correction (Bridson et al. 2002, §7.1): the end-of-step
+// relative position along the impact normal is raised to the separation, shared by the nodes
+// in proportion to their weights and inverse masses, each move capped at the correction (a
+// face vertex of small weight would otherwise be flung). False if no node of the pair may move.
+bool CrossingGuard::push_apart(const Impact& hit, const std::array<int, 4>& pair_nodes, std::vector<Vector3d>& x,
+                               const std::vector<double>& inverse_mass, const TableSupport& table) {
+  double separation = 0, denominator = 0, largest = 0;
+  std::array<double, 4> weight{};
+  for (size_t k = 0; k < 4; ++k) {
+    const size_t i = size_t(pair_nodes[k]);
+    weight[k] = table.weight(i, inverse_mass, hit.weights[k] >= 0 ? hit.normal : Vector3d(-hit.normal));
+    separation += hit.weights[k] * x[i].dot(hit.normal);
+    denominator += hit.weights[k] * hit.weights[k] * weight[k];
+    largest = std::max(largest, std::abs(hit.weights[k]) * weight[k]);
+  }
+  if (denominator <= 0) return false;
+  const double correction = separation_ - separation;
+  if (correction <= 0) return true;
+  const double scale = correction / denominator * std::min(1.0, denominator / largest);
+  for (size_t k = 0; k < 4; ++k) {
+    const size_t i = size_t(pair_nodes[k]);
+    x[i] += (hit.weights[k] * weight[k] * scale) * hit.normal;
+  }
+  return true;
+}
+
+// True if the pairs of the last broad phase still hold every pair that could touch this step:
+// every node's x_start and x lie within the margin (less the tolerance) of its reference.
+bool CrossingGuard::candidates_cover(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) const {
+  if (reference_.size() != x.size()) return false;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double slack2 = (margin_[i] - tolerance_) * (margin_[i] - tolerance_);
+    if ((x[i] - reference_[i]).squaredNorm() > slack2 || (x_start[i] - reference_[i]).squaredNorm() > slack2)
+      return false;
+  }
+  return true;
+}
+
+// The broad phase again if a node left its margin; then every pair must be looked at.
+void CrossingGuard::update_candidates(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
+  if (candidates_cover(x, x_start)) return;
+  find_candidates(x, x_start);
+  changed_.assign(x.size(), 1);
+}
+
+// Rounds over the candidate pairs, each pair looked at only if one of its nodes changed in the
+// round before; `resolve(impact, nodes)` returns whether it changed a node (and marks it in
+// next_). Ends after a round without change (returns true), or after `max_rounds` (false).
+template <class Resolve>
+bool CrossingGuard::resolve_crossings(std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start, int max_rounds,
+                                      Resolve&& resolve) {
+  for (int round = 0; round < max_rounds; ++round) {
+    update_candidates(x, x_start);
+    std::fill(next_.begin(), next_.end(), 0);
+    bool any_change = false;
+    for_each_crossing(x, x_start, [&](const Impact& hit, const std::array<int, 4>& pair_nodes) {
+      any_change |= resolve(hit, pair_nodes);
+    });
+    if (!any_change) return true;
+    changed_.swap(next_);
+  }
+  return false;
+}
+
+// Calls visit(impact, nodes) for every candidate pair with a changed node that crosses.
+template <class Visit>
+void CrossingGuard::for_each_crossing(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start,
+                                      Visit&& visit) const {
+  auto changed = [&](const std::array<int, 4>& pair_nodes) {
+    return changed_[size_t(pair_nodes[0])] || changed_[size_t(pair_nodes[1])] || changed_[size_t(pair_nodes[2])] ||
+           changed_[size_t(pair_nodes[3])];
+  };
+  // Pairs with a tangled node are left alone; pairs of which no node moved cannot cross.
+  auto skip = [&](const std::array<int, 4>& k) {
+    const auto i = [&](int m) { return size_t(k[size_t(m)]); };
+    return tangled_[i(0)] || tangled_[i(1)] || tangled_[i(2)] || tangled_[i(3)] ||
+           !(moved_[i(0)] || moved_[i(1)] || moved_[i(2)] || moved_[i(3)]);
+  };
+  auto visit_all = [&](const auto& pairs) {
+    for (const auto& pair : pairs) {
+      const std::array<int, 4> pair_nodes = nodes(pair);
+      if (!changed(pair_nodes) || skip(pair_nodes)) continue;
+      if (const auto hit = impact(pair, x, x_start)) visit(*hit, pair_nodes);
+    }
+  };
+  visit_all(vertex_faces_);
+  visit_all(edge_edges_);
+}
+
+int CrossingGuard::find_zone(int node) {
+  while (zone_[size_t(node)] != node) {
+    zone_[size_t(node)] = zone_[size_t(zone_[size_t(node)])];  // path halving
+    node = zone_[size_t(node)];
+  }
+  return node;
+}
+
+// Impact zones (Provot 1997; Bridson et al. 2002, §7.4), moving by translation only: the nodes
+// of every pair still crossing join one zone, and every zone moves by the mass-weighted mean of
+// its nodes' displacements over the step (or with its held nodes, which the gripper moves).
+// A translation keeps the zone's own nodes from crossing each other (the step started free of
+// crossings), and the zones' momentum is kept. Zones merge until nothing crosses. Returns
+// false if crossings are left after `kZoneRounds` rounds.
+bool CrossingGuard::move_impact_zones(std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start,
+                                      const std::vector<double>& inverse_mass, const TableSupport& table,
+                                      std::vector<char>& touched) {
+  const size_t n = x.size();
+  zone_.resize(n);
+  for (size_t i = 0; i < n; ++i) zone_[i] = int(i);
+  in_zone_.assign(n, 0);
+  changed_.assign(n, 1);
+  for (int round = 0; round < kZoneRounds; ++round) {
+    update_candidates(x, x_start);
+    bool crossing = false;
+    for_each_crossing(x, x_start, [&](const Impact&, const std::array<int, 4>& pair_nodes) {
+      crossing = true;
+      for (int k : pair_nodes) {
+        in_zone_[size_t(k)] = 1;
+        const int a = find_zone(pair_nodes[0]), b = find_zone(k);
+        if (a != b) zone_[size_t(b)] = a;
+      }
+    });
+    if (!crossing) return true;
+    ++stats_.zone_rounds;
+    // Each zone's displacement: its held nodes', else the mass-weighted mean.
+    zone_mass_.assign(n, 0.0);
+    zone_motion_.assign(n, Vector3d::Zero());
+    zone_held_.assign(n, 0);
+    zone_on_table_.assign(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+      if (!in_zone_[i]) continue;
+      const size_t z = size_t(find_zone(int(i)));
+      zone_on_table_[z] |= table.on_table[i];
+      const Vector3d u = x[i] - x_start[i];
+      if (inverse_mass[i] == 0) {
+        if (!zone_held_[z]) zone_motion_[z] = u;
+        zone_held_[z] = 1;
+      } else if (!zone_held_[z]) {
+        zone_mass_[z] += 1 / inverse_mass[i];
+        zone_motion_[z] += u / inverse_mass[i];
+      }
+    }
+    // A free zone lying partly on the table keeps no motion into it (still one translation).
+    for (size_t z = 0; z < n; ++z) {
+      if (zone_held_[z] || zone_mass_[z] == 0) continue;
+      zone_motion_[z] /= zone_mass_[z];
+      const double into_table = zone_motion_[z].dot(table.normal);
+      if (zone_on_table_[z] && into_table < 0) zone_motion_[z] -= into_table * table.normal;
+    }
+    std::fill(changed_.begin(), changed_.end(), 0);
+    for (size_t i = 0; i < n; ++i) {
+      if (!in_zone_[i] || inverse_mass[i] == 0) continue;
+      x[i] = x_start[i] + zone_motion_[size_t(find_zone(int(i)))];
+      changed_[i] = moved_[i] = touched[i] = 1;
+    }
+  }
+  return false;
+}
+
+int CrossingGuard::apply(std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start,
+                         const std::vector<double>& inverse_mass, const TableSupport& table,
+                         std::vector<char>& touched) {
+  ++stats_.steps;
+  if (steps_to_tangle_check_-- <= 0) {
+    find_tangled_nodes(x_start);
+    steps_to_tangle_check_ = kTangleCheckSteps;
+  }
+  const size_t n = x.size();
+  frozen_.assign(n, 0);
+  next_.assign(n, 0);
+  int frozen_count = 0;
+  // Phase 1 pushes crossing pairs apart (inelastic impacts). What still crosses after that is
+  // gathered into impact zones that move as one (phase 2); if zones cannot resolve it either
+  // (a zone held by the gripper and pinned elsewhere), phase 3 takes back the step's motion of
+  // the movable nodes of every pair still crossing, which always ends: nodes that do not move
+  // cannot pass through each other.
+  bool stuck = false;  // a crossing pair none of whose nodes may be pushed (e.g. all on the table)
+  auto push = [&](const Impact& hit, const std::array<int, 4>& pair_nodes) {
+    if (!push_apart(hit, pair_nodes, x, inverse_mass, table)) {
+      stuck = true;
+      return false;
+    }
+    ++stats_.impacts;
+    for (int k : pair_nodes) next_[size_t(k)] = moved_[size_t(k)] = touched[size_t(k)] = 1;
+    return true;
+  };
+  auto freeze = [&](const Impact&, const std::array<int, 4>& pair_nodes) {
+    bool any = false;
+    for (int k : pair_nodes) {
+      const size_t i = size_t(k);
+      if (inverse_mass[i] == 0 || frozen_[i]) continue;
+      x[i] = x_start[i];
+      frozen_[i] = next_[i] = touched[i] = 1;
+      ++frozen_count;
+      any = true;
+    }
+    if (!any) ++stats_.unresolved_pairs;
+    return any;
+  };
+  moved_.assign(n, 0);
+  for (size_t i = 0; i < n; ++i) moved_[i] = x[i] != x_start[i];
+  changed_.assign(n, 1);  // a new step: every pair is looked at
+  const bool pushed_clean = resolve_crossings(x, x_start, kImpactRounds, push);
+  if (stuck || !pushed_clean) {
+    if (!move_impact_zones(x, x_start, inverse_mass, table, touched)) {
+      changed_.assign(n, 1);
+      resolve_crossings(x, x_start, kMaxRounds, freeze);
+    }
+  }
+  stats_.frozen_nodes += frozen_count;
+  return frozen_count;
+}
+
+}  // namespace clothloop::sim_detail

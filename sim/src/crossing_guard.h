@@ -1,0 +1,135 @@
+// The last step of the contact layer: a cloth that starts a step free of self-intersection ends
+// it free of self-intersection.
+//
+// Why: the layer's proximity passes keep nodes a layer distance away from faces, but a fast
+// fold can still carry an edge through an edge, or a node through a face the passes did not
+// reach in time; once through, the links hold the cloth in that tangle. This guard checks the
+// step's final motion continuously (vertex–face and edge–edge, continuous_collision.h). A
+// pair that passes through each other is first pushed apart along the normal at the time of
+// impact (an inelastic impact, `kImpactRounds` rounds); a pair still crossing after that has
+// the step's motion of its nodes taken back (they stay where they started the step, with no
+// velocity). Nodes that do not move cannot cross each other, so repeating this over the nodes
+// that changed ends with a motion free of crossings: the fail-safe of Provot's (1997) impact
+// zones and of Bridson, Fedkiw and Anderson (2002, §7.4), with the zone held still instead of
+// moving rigidly.
+//
+// A state given with intersections (an old crumpled file) cannot be freed by such a guard;
+// the triangles that intersect at the start of a step are found (every `kTangleCheckSteps`
+// steps) and their nodes left to the other passes and the links, which may untangle them.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <optional>
+#include <vector>
+
+#include "continuous_collision.h"
+#include "spatial_hash.h"
+
+namespace clothloop::sim_detail {
+
+/// Which nodes lie on the table, and the table's upward normal: a correction may lift such a node
+/// off the table (a layer landing on it) but not push it into the table.
+struct TableSupport {
+  const std::vector<char>& on_table;  ///< 1 = lying on the table top this step
+  Eigen::Vector3d normal;             ///< the table top's normal, world frame
+  /// The inverse mass a correction moving node i along `direction` may use (0 = it stays).
+  double weight(std::size_t i, const std::vector<double>& inverse_mass, const Eigen::Vector3d& direction) const {
+    return on_table[i] && direction.dot(normal) < 0 ? 0.0 : inverse_mass[i];
+  }
+};
+
+struct GuardStats {
+  long steps = 0;
+  long impacts = 0;           ///< crossing pairs pushed apart
+  long zone_rounds = 0;       ///< rounds of impact zones (steps where pushing was not enough)
+  long frozen_nodes = 0;      ///< node-steps whose motion was taken back
+  long unresolved_pairs = 0;
+  long broad_phases = 0;        ///< times the broad phase ran (its pairs are kept across steps)
+  long vertex_face_pairs = 0;   ///< pairs found, summed over the broad phases
+  long edge_edge_pairs = 0;  ///< crossings left because every node of the pair was held
+};
+
+class CrossingGuard {
+ public:
+  /// `cell_size` (m): the typical edge length; `tolerance` (m): how close counts as touching;
+  /// `separation` (m): how far apart an impact leaves a pair along its normal.
+  CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_size, double tolerance, double separation);
+
+  /// Corrects the end-of-step positions x (x_start at the start) so no vertex–face or edge–edge
+  /// pair passes through each other. Nodes of inverse mass 0 are held (the gripper moves them);
+  /// nodes on the table are not moved into it. Marks the nodes it moves in `touched`. Returns
+  /// how many nodes it froze.
+  int apply(std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
+            const std::vector<double>& inverse_mass, const TableSupport& table, std::vector<char>& touched);
+
+  /// The positions were replaced (a restored state): find the intersecting triangles again.
+  void positions_replaced() {
+    steps_to_tangle_check_ = 0;
+    reference_.clear();
+  }
+
+  const GuardStats& stats() const { return stats_; }
+  bool debug_tangled(int i) const { return !tangled_.empty() && tangled_[size_t(i)]; }
+  bool debug_has_vf(int i, int f) const { for (auto& p : vertex_faces_) if (p.node == i && p.face == f) return true; return false; }
+
+  /// Steps between two searches for intersecting triangles at the start of a step.
+  static constexpr int kTangleCheckSteps = 60;
+  /// Rounds of pushing apart before impact zones take over, and rounds of merging zones before
+  /// the guard freezes what still crosses.
+  static constexpr int kImpactRounds = 4;
+  static constexpr int kZoneRounds = 20;
+  /// Smallest growth of the broad phase's boxes beyond the tolerance (m): a settling cloth then
+  /// keeps its pairs for many steps.
+  static constexpr double kMinimumMargin = 0.001;
+
+ private:
+  struct VertexFace {
+    int node, face;
+  };
+  struct EdgeEdge {
+    int edge, other;
+  };
+  void find_tangled_nodes(const std::vector<Eigen::Vector3d>& x_start);
+  void find_candidates(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start);
+  int find_zone(int node);
+  bool move_impact_zones(std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
+                         const std::vector<double>& inverse_mass, const TableSupport& table,
+                         std::vector<char>& touched);
+  std::optional<Impact> impact(const VertexFace& pair, const std::vector<Eigen::Vector3d>& x,
+                               const std::vector<Eigen::Vector3d>& x_start) const;
+  std::optional<Impact> impact(const EdgeEdge& pair, const std::vector<Eigen::Vector3d>& x,
+                               const std::vector<Eigen::Vector3d>& x_start) const;
+  std::array<int, 4> nodes(const VertexFace& pair) const;
+  std::array<int, 4> nodes(const EdgeEdge& pair) const;
+  bool candidates_cover(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start) const;
+  void update_candidates(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start);
+  template <class Visit>
+  void for_each_crossing(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
+                         Visit&& visit) const;
+  template <class Resolve>
+  bool resolve_crossings(std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
+                         int max_rounds, Resolve&& resolve);
+  bool push_apart(const Impact& hit, const std::array<int, 4>& pair_nodes, std::vector<Eigen::Vector3d>& x,
+                  const std::vector<double>& inverse_mass, const TableSupport& table);
+
+  std::vector<std::array<int, 3>> faces_;
+  std::vector<std::array<int, 2>> edges_;       // unique, a < b
+  double tolerance_, separation_;
+
+  SpatialHash face_hash_, edge_hash_;
+  int steps_to_tangle_check_ = 0;
+  GuardStats stats_;
+  // scratch reused across steps
+  std::vector<char> tangled_, moved_, frozen_, changed_, next_, in_zone_, zone_held_, zone_on_table_;
+  std::vector<Eigen::Vector3d> reference_, zone_motion_;  // reference_: positions at the last broad phase
+  std::vector<int> zone_;  // union–find parent of each node's impact zone
+  std::vector<double> zone_mass_;
+  std::vector<double> margin_;  // m, per node: growth of its boxes at the last broad phase
+  std::vector<Eigen::AlignedBox3d> face_boxes_, edge_boxes_;
+  std::vector<int> seen_;
+  std::vector<VertexFace> vertex_faces_;
+  std::vector<EdgeEdge> edge_edges_;
+};
+
+}  // namespace clothloop::sim_detail

@@ -1,0 +1,144 @@
+// Continuous collision tests and the crossing guard: a point or an edge moving through a
+// triangle or an edge within one step is found at the time it happens, and the guard leaves a
+// step's motion free of crossings where the proximity passes alone would not.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "clothloop/core/cloth_mesh.h"
+#include "continuous_collision.h"  // sim/src
+#include "crossing_guard.h"        // sim/src
+#include "mesh_checks.h"           // sim/src
+
+namespace clothloop::sim_detail {
+namespace {
+
+using V = Eigen::Vector3d;
+
+Motion still(const V& x) { return {x, x}; }
+
+TEST(ContinuousCollision, PointThroughTriangleIsFoundAtTheTimeItCrosses) {
+  // Point from z = +0.3 to z = −0.1 through the plane z = 0: t = 0.75; normal towards where it
+  // came from (+z).
+  const auto hit = vertex_face_impact({V(0.2, 0.2, 0.3), V(0.2, 0.2, -0.1)}, still(V(0, 0, 0)), still(V(1, 0, 0)),
+                                      still(V(0, 1, 0)), 1e-6);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_NEAR(hit->time, 0.75, 1e-9);
+  EXPECT_NEAR(hit->normal.z(), 1.0, 1e-12);
+  // Relative position of the point from the face point it touches is Σ weights x.
+  EXPECT_NEAR(hit->weights[0], 1.0, 1e-12);
+  EXPECT_NEAR(hit->weights[1] + hit->weights[2] + hit->weights[3], -1.0, 1e-12);
+}
+
+TEST(ContinuousCollision, TriangleSweepingOverAStillPointIsACrossingToo) {
+  // Only the triangle moves (down through the point): the same crossing, seen relatively.
+  const auto hit = vertex_face_impact(still(V(0.2, 0.2, 0)), {V(0, 0, -0.2), V(0, 0, 0.2)},
+                                      {V(1, 0, -0.2), V(1, 0, 0.2)}, {V(0, 1, -0.2), V(0, 1, 0.2)}, 1e-6);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_NEAR(hit->time, 0.5, 1e-9);
+  EXPECT_NEAR(hit->normal.z(), -1.0, 1e-12);  // the point was below the face
+}
+
+TEST(ContinuousCollision, PointPassingBesideTheTriangleOrStayingInItsPlaneIsNot) {
+  EXPECT_FALSE(vertex_face_impact({V(1.2, 1.2, 0.3), V(1.2, 1.2, -0.1)}, still(V(0, 0, 0)), still(V(1, 0, 0)),
+                                  still(V(0, 1, 0)), 1e-6));
+  // A flat cloth sliding in its plane: coplanar all along, never a change of side.
+  EXPECT_FALSE(vertex_face_impact({V(1.5, 0.2, 0), V(1.1, 0.2, 0)}, still(V(0, 0, 0)), still(V(1, 0, 0)),
+                                  still(V(0, 1, 0)), 1e-6));
+  // Approaching and stopping 1 mm short of the face.
+  EXPECT_FALSE(vertex_face_impact({V(0.2, 0.2, 0.3), V(0.2, 0.2, 0.001)}, still(V(0, 0, 0)), still(V(1, 0, 0)),
+                                  still(V(0, 1, 0)), 1e-4));
+}
+
+TEST(ContinuousCollision, PointEndingOnTheFaceCountsAsTouching) {
+  const auto hit = vertex_face_impact({V(0.2, 0.2, 0.3), V(0.2, 0.2, 1e-7)}, still(V(0, 0, 0)), still(V(1, 0, 0)),
+                                      still(V(0, 1, 0)), 1e-4);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_EQ(hit->time, 1.0);
+  EXPECT_GT(hit->normal.z(), 0.99);
+}
+
+TEST(ContinuousCollision, EdgeThroughEdgeIsFoundAtTheTimeItCrosses) {
+  // Edge along x at height z = 0.4 → −0.4 through a still edge along y at z = 0: t = 0.5.
+  const auto hit = edge_edge_impact({V(-1, 0, 0.4), V(-1, 0, -0.4)}, {V(1, 0, 0.4), V(1, 0, -0.4)},
+                                    still(V(0, -1, 0)), still(V(0, 1, 0)), 1e-6);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_NEAR(hit->time, 0.5, 1e-9);
+  EXPECT_NEAR(hit->normal.z(), 1.0, 1e-12);  // the moving edge came from above
+  // The touching points are the middles of both edges.
+  EXPECT_NEAR(hit->weights[0], 0.5, 1e-9);
+  EXPECT_NEAR(hit->weights[2], -0.5, 1e-9);
+}
+
+TEST(ContinuousCollision, EdgesPassingEachOtherByAreNot) {
+  // The moving edge passes beyond the end of the still one.
+  EXPECT_FALSE(edge_edge_impact({V(-1, 2, 0.4), V(-1, 2, -0.4)}, {V(1, 2, 0.4), V(1, 2, -0.4)}, still(V(0, -1, 0)),
+                                still(V(0, 1, 0)), 1e-6));
+  // Parallel edges crossing each other's line only (no common normal) are left to vertex–face.
+  EXPECT_FALSE(edge_edge_impact({V(0, 0, 0.4), V(0, 0, -0.4)}, {V(1, 0, 0.4), V(1, 0, -0.4)}, still(V(0, 1, 0)),
+                                still(V(1, 1, 0)), 1e-6));
+}
+
+/// A 2 × 2 cm square of two triangles at z = 0 and a separate triangle above it.
+struct TwoSheets {
+  std::vector<std::array<int, 3>> faces{{0, 1, 2}, {0, 2, 3}, {4, 5, 6}};
+  std::vector<V> x_start{V(0, 0, 0),          V(0.02, 0, 0),        V(0.02, 0.02, 0),      V(0, 0.02, 0),
+                         V(0.005, 0.005, 0.004), V(0.015, 0.005, 0.004), V(0.010, 0.015, 0.004)};
+  std::vector<double> inverse_mass = std::vector<double>(7, 1.0);
+  std::vector<char> on_table = std::vector<char>(7, 0);
+};
+
+bool intersect(const std::vector<std::array<int, 3>>& faces, const std::vector<V>& x) {
+  ClothMesh mesh;
+  mesh.faces = faces;
+  mesh.positions = x;
+  return !self_intersections(mesh).empty();
+}
+
+TEST(CrossingGuard, TriangleFallingThroughASheetInOneStepIsStoppedOnItsSide) {
+  TwoSheets s;
+  std::vector<V> x = s.x_start;
+  for (int k = 4; k < 7; ++k) x[size_t(k)].z() = -0.003;  // 7 mm in one step: through the sheet
+  ASSERT_TRUE(!intersect(s.faces, s.x_start));
+  // Wholly through by the end of the step: no check of the end state alone could tell.
+  ASSERT_TRUE(!intersect(s.faces, x));
+  CrossingGuard guard(s.faces, 0.01, 1e-4, 5e-4);
+  std::vector<char> touched(7, 0);
+  guard.apply(x, s.x_start, s.inverse_mass, {s.on_table, V::UnitZ()}, touched);
+  for (int k = 4; k < 7; ++k) EXPECT_GT(x[size_t(k)].z(), 0.0) << "node " << k << " went through";
+  EXPECT_GT(guard.stats().impacts, 0);
+  // Pushed apart inelastically: the falling triangle and the sheet share the momentum.
+  for (int k = 0; k < 4; ++k) EXPECT_LT(x[size_t(k)].z(), 0.0);
+  EXPECT_TRUE(touched[4] && touched[0]);
+}
+
+TEST(CrossingGuard, SheetLyingOnTheTableStaysAndTheUpperLayerIsLifted) {
+  TwoSheets s;
+  std::vector<V> x = s.x_start;
+  for (int k = 4; k < 7; ++k) x[size_t(k)].z() = -0.003;
+  for (int k = 0; k < 4; ++k) s.on_table[size_t(k)] = 1;
+  CrossingGuard guard(s.faces, 0.01, 1e-4, 5e-4);
+  std::vector<char> touched(7, 0);
+  guard.apply(x, s.x_start, s.inverse_mass, {s.on_table, V::UnitZ()}, touched);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(x[size_t(k)].z(), 0.0) << "the table holds node " << k;
+  for (int k = 4; k < 7; ++k) EXPECT_NEAR(x[size_t(k)].z(), 5e-4, 1e-9);  // left at the separation above
+  EXPECT_FALSE(intersect(s.faces, x));
+}
+
+TEST(CrossingGuard, HeldSheetAndPinnedTriangleEndInAFreezeNotACrossing) {
+  // Neither side may be pushed (both held): nothing can resolve it but taking the motion
+  // back; held nodes keep their prescribed motion, so the crossing is reported.
+  TwoSheets s;
+  std::vector<V> x = s.x_start;
+  for (int k = 4; k < 7; ++k) x[size_t(k)].z() = -0.003;
+  for (int k = 0; k < 4; ++k) s.inverse_mass[size_t(k)] = 0;
+  CrossingGuard guard(s.faces, 0.01, 1e-4, 5e-4);
+  std::vector<char> touched(7, 0);
+  guard.apply(x, s.x_start, s.inverse_mass, {s.on_table, V::UnitZ()}, touched);
+  for (int k = 4; k < 7; ++k) EXPECT_GT(x[size_t(k)].z(), 0.0);
+  EXPECT_FALSE(intersect(s.faces, x));
+}
+
+}  // namespace
+}  // namespace clothloop::sim_detail
