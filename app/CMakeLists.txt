@@ -19,6 +19,7 @@ add_library(clothloop_app STATIC
   compare_command.cpp
   depth_camera.cpp
   episode.cpp
+  episode_log.cpp
   flatten_commands.cpp
   perceive_command.cpp
   plots.cpp

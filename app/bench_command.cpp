@@ -97,9 +97,7 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
     const std::vector<fs::path> states = suite_states(suite_dir);
     const auto method_list = split(*methods, ',');
     if (method_list.empty()) throw InputError("--methods: no method given");
-    for (const auto& m : method_list)
-      if (m != "geometry" && m != "clustering" && m != "random" && m != "corner")
-        throw InputError("--methods: unknown method '" + m + "'");
+    for (const auto& m : method_list) parse_choice<PlannerMethod>(m, "--methods");
 
     // Finished episodes (summary.json, written last and atomically) are kept and skipped.
     std::vector<Episode> pending;

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <nlohmann/json.hpp>
 
 #include "app/plots.h"
 #include "clothloop/core/errors.h"
@@ -50,18 +49,12 @@ void write_table(const std::filesystem::path& stem, const std::vector<std::strin
 BenchmarkEpisode read_benchmark_episode(const std::string& method, const std::string& experiment,
                                         const std::filesystem::path& episode_dir) {
   BenchmarkEpisode e{method, experiment, {}, {}, {}, {}};
-  std::ifstream in(episode_dir / "log.jsonl");
-  if (!in) throw InputError((episode_dir / "log.jsonl").string() + ": missing episode log");
-  std::vector<nlohmann::json> log;
-  for (std::string line; std::getline(in, line);) log.push_back(nlohmann::json::parse(line));
-  e.global = flatness_series(log, "global", true);
-  e.local = flatness_series(log, "local", true);
-  e.coverage = flatness_series(log, "coverage", true);
-  for (const auto& r : log) {
-    double s = 0;
-    for (const auto& [phase, seconds] : r["wall_s"].items()) s += seconds.get<double>();
-    if (r["action"].is_object()) e.wall_per_iteration_s.push_back(s);
-  }
+  const std::vector<EpisodeRecord> log = read_episode_log(episode_dir / "log.jsonl");
+  e.global = flatness_series(log, FlatnessIndex::global, true);
+  e.local = flatness_series(log, FlatnessIndex::local, true);
+  e.coverage = flatness_series(log, FlatnessIndex::coverage, true);
+  for (const auto& r : log)
+    if (r.action) e.wall_per_iteration_s.push_back(r.wall_s.total());
   return e;
 }
 

@@ -33,6 +33,15 @@ ClothState load_state_option(const StateOptions& options, const Scene& scene);
 /// A CLI check: the value is a finite number in [low, high] (CLI11's own range checks let
 /// "nan" through).
 CLI::Validator finite_range(double low, double high);
+/// A CLI check: the value names a Choice (scene.h's name table), e.g. choice_of<PlannerMethod>().
+template <typename Choice>
+CLI::Validator choice_of() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        return choice_named<Choice>(text) ? "" : "'" + text + "' must be " + choice_names<Choice>();
+      },
+      choice_names<Choice>());
+}
 /// A CLI check for seeds: a whole number in [0, 2^64 - 1] (no sign, no wrap-around).
 CLI::Validator seed_value();
 /// The input files a state option names (the state and its constraint file; empty if none).

@@ -6,14 +6,15 @@ namespace clothloop::app {
 
 DepthCamera::DepthCamera(const Scene& scene, const Camera& camera)
     : scene_(scene),
+      table_(scene.table),
       camera_(camera),
-      use_points_(scene.camera.depth_source == "points"),
-      noise_(parse_sensor_noise(scene.camera.noise, scene.source + ": camera.noise")),
+      use_points_(scene.camera.depth_source == DepthSource::points),
+      noise_(scene.camera.noise),
       renderer_(camera.width, camera.height) {}
 
 const RenderResult& DepthCamera::observe(const ClothMesh& simulated) {
   if (!use_points_) return picture(simulated);
-  render_points(visible_surface(simulated, scene_), scene_.table, camera_, PointDepthParams{}, points_view_);
+  render_points(visible_surface(simulated, scene_), table_, camera_, PointDepthParams{}, points_view_);
   return points_view_;
 }
 
@@ -22,7 +23,7 @@ cv::Mat1f DepthCamera::sense(const ClothMesh& simulated, std::uint64_t noise_see
 }
 
 const RenderResult& DepthCamera::picture(const ClothMesh& simulated) {
-  renderer_.render(visible_surface(simulated, scene_), scene_.table, camera_, mesh_view_);
+  renderer_.render(visible_surface(simulated, scene_), table_, camera_, mesh_view_);
   return mesh_view_;
 }
 

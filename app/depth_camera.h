@@ -34,6 +34,7 @@ class DepthCamera {
 
  private:
   Scene scene_;
+  Table table_;
   Camera camera_;
   bool use_points_;
   SensorNoise noise_;

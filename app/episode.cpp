@@ -6,13 +6,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "app/depth_camera.h"
+#include "app/episode_log.h"
 #include "app/plots.h"
 #include "app/scene_perception.h"
 #include "app/scene_camera.h"
-#include "app/state_report_json.h"
 #include "clothloop/core/depth_image.h"
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
+#include "clothloop/core/table.h"
 #include "clothloop/perception/perceive.h"
 #include "clothloop/perception/perception_json.h"
 #include "clothloop/planner/planner.h"
@@ -53,20 +54,13 @@ Observation observe(const ClothState& state, DepthCamera& depth_camera, const Pe
 
 std::optional<Action> plan(const Scene& scene, const EpisodeOptions& options, const Observation& o, int iteration) {
   const HeightMap& map = o.perception.height_map;
-  if (options.method == "random") return plan_random(map, scene.planner, scene.sim.seed * 1000003u + unsigned(iteration));
-  if (options.method == "corner") return plan_corner(map, scene.planner);
+  switch (options.method) {
+    case PlannerMethod::random: return plan_random(map, scene.planner, scene.sim.seed * 1000003u + unsigned(iteration));
+    case PlannerMethod::corner: return plan_corner(map, scene.planner);
+    case PlannerMethod::geometry:
+    case PlannerMethod::clustering: break;
+  }
   return plan_heuristic(map, o.perception.wrinkles, scene.planner, options.method);
-}
-
-nlohmann::json action_json(const Action& a, const std::string& mode) {
-  return {{"method", a.method},
-          {"mode", mode},
-          {"grasp_px", {a.grasp_px.x(), a.grasp_px.y()}},
-          {"grasp_xy", {a.grasp_xy.x(), a.grasp_xy.y()}},
-          {"direction", {a.direction.x(), a.direction.y()}},
-          {"force_n", a.force},
-          {"distance_m", a.distance},
-          {"wrinkle_rank", a.wrinkle_rank}};
 }
 
 /// The overlay of an observation: ranked wrinkle curves and the planned pull.
@@ -133,19 +127,12 @@ class EpisodeVideo {
   cv::Mat3b overlay_;
 };
 
-/// The drag distance shortened so the gripper stops 2 cm inside the table top: like a robot at
-/// a real table, the executor never pulls the cloth off it (the planner does not know the
-/// table's extent; it sees only the depth image).
-double distance_on_table(const Scene& scene, const Eigen::Vector2d& from, const Eigen::Vector2d& direction,
+/// The drag distance shortened so the gripper stops kWorkspaceMargin inside the table top: like
+/// a robot at a real table, the executor never pulls the cloth off it (the planner does not
+/// know the table's extent; it keeps the same margin inside the table the camera sees).
+double distance_on_table(const Table& table, const Eigen::Vector2d& from, const Eigen::Vector2d& direction,
                          double distance) {
-  constexpr double kMargin = 0.02;
-  double allowed = distance;
-  for (int axis = 0; axis < 2; ++axis) {
-    const double half = scene.table.size[size_t(axis)] / 2 - kMargin;
-    if (direction[axis] > 1e-12) allowed = std::min(allowed, (half - from[axis]) / direction[axis]);
-    if (direction[axis] < -1e-12) allowed = std::min(allowed, (-half - from[axis]) / direction[axis]);
-  }
-  return std::max(0.0, allowed);
+  return table.distance_inside({from.x(), from.y(), 0.0}, {direction.x(), direction.y(), 0.0}, distance);
 }
 
 std::string iteration_name(const char* stem, int iteration, const char* extension) {
@@ -154,142 +141,185 @@ std::string iteration_name(const char* stem, int iteration, const char* extensio
   return buffer;
 }
 
-void write_log(const std::filesystem::path& path, const std::vector<nlohmann::json>& log) {
-  std::string text;
-  for (const auto& record : log) text += record.dump() + "\n";
-  write_file_atomically(path, text);
-}
+/// One episode's camera, simulator, perception and video; its stages, in the order of the
+/// perception–action cycle (paper §3.1).
+class EpisodeRun {
+ public:
+  EpisodeRun(const Scene& scene, const ClothState& initial, const EpisodeOptions& options)
+      : scene_(scene),
+        options_(options),
+        camera_(scene_camera(scene)),
+        depth_camera_(scene, camera_),
+        sim_(make_simulator(scene, initial)),
+        perception_options_(scene_perception_options(scene, wrinkle_method_of(options.method), options.calibration)) {
+    if (options.video) start_video();
+  }
+
+  /// Render and perceive the current state.
+  Observation observe(int iteration, EpisodeRecord& record) {
+    const auto t = Clock::now();
+    Observation o = app::observe(sim_->state(), depth_camera_, perception_options_,
+                                 scene_.sim.seed * 7919u + unsigned(iteration), record.wall_s.render);
+    record.wall_s.perceive = seconds_since(t) - record.wall_s.render;
+    record.iteration = iteration;
+    record.flatness = o.perception.flatness;
+    record.coverage_mesh = o.coverage_mesh;
+    record.state = inspect_state(sim_->state());
+    record.wrinkles = int(o.perception.wrinkles.size());
+    return o;
+  }
+
+  /// Halting (paper §3.1): flat enough, out of iterations, or nothing left to flatten; else the
+  /// planner's pull. Sets `halt_reason` when there is none.
+  std::optional<Action> decide(const Observation& o, int iteration, EpisodeRecord& record, std::string& halt_reason) {
+    const auto t = Clock::now();
+    const FlatnessValue& global = o.perception.flatness.global;
+    const auto& target = scene_.planner.halt_global_flatness;
+    std::optional<Action> action;
+    if (target && global.normalised && *global.normalised >= *target) halt_reason = "target reached";
+    else if (iteration >= scene_.planner.max_iterations) halt_reason = "max iterations";
+    else if (!(action = plan(scene_, options_, o, iteration))) halt_reason = "no wrinkle";
+    record.wall_s.plan = seconds_since(t);
+    if (action) record.action = LoggedAction{*action, scene_.planner.mode};
+    return action;
+  }
+
+  /// The iteration's images and, in the video, the planned pull held for half a second.
+  void show(const Observation& o, const std::optional<Action>& action, int iteration) {
+    const Overlay overlay = make_overlay(o, action, iteration);
+    if (options_.iteration_images) {
+      write_depth_image(options_.out_dir / iteration_name("depth", iteration, ".png"), o.depth);
+      write_image(options_.out_dir / iteration_name("overlay", iteration, ".png"), overlay_image(o, overlay));
+    }
+    if (video_) {
+      video_->set_overlay(overlay_image(o, overlay));
+      video_->add(depth_camera_.picture(sim_->state().mesh), 10);
+    }
+  }
+
+  /// Executes the pull and lets the cloth settle; false if the simulator failed. A pull that
+  /// tears the simulated cloth (SimulationError) ends the episode: the state before it is
+  /// restored, so everything written stays valid, and the log says why.
+  bool execute(const Action& action, EpisodeRecord& record, EpisodeResult& result) {
+    const ClothState before = sim_->state();
+    const double time_before = sim_->time();
+    try {
+      auto t = Clock::now();
+      pull(action, record);
+      record.wall_s.execute = seconds_since(t);
+      t = Clock::now();
+      record.settled = settle(*sim_, scene_.sim, record_frame_).settled;
+      record.wall_s.settle = seconds_since(t);
+      ++result.actions;
+      return true;
+    } catch (const SimulationError& e) {
+      sim_ = make_simulator(scene_, before);
+      failed_at_time_ = time_before;
+      result.halt_reason = std::string("simulation failed: ") + e.what();
+      record.error = e.what();
+      spdlog::warn("iteration {}: {}; the episode ends with the state before this action", record.iteration, e.what());
+      return false;
+    }
+  }
+
+  /// Appends the record and rewrites log.jsonl (so a killed run leaves a valid log).
+  void log(EpisodeRecord record, EpisodeResult& result, bool halted) const {
+    record.sim_time_s = sim_time();
+    result.log.push_back(std::move(record));
+    write_episode_log(options_.out_dir / "log.jsonl", result.log);
+    if (!options_.quiet) print_progress(result.log.back(), halted ? result.halt_reason : "");
+  }
+
+  /// final.ply, flatness.png, summary.json (written last: its presence marks the episode done).
+  void finish(EpisodeResult& result, Clock::time_point start) {
+    if (video_) video_->finish();
+    save_state(options_.out_dir / "final.ply", sim_->state());
+    result.sim_time_s = sim_time();
+    result.wall_s = seconds_since(start);
+    write_flatness_plot(options_.out_dir / "flatness.png", result.log,
+                        "flattening with " + std::string(name_of(options_.method)));
+    write_file_atomically(options_.out_dir / "summary.json", episode_summary(scene_, options_, result).dump(2) + "\n");
+  }
+
+ private:
+  void start_video() {
+    video_.emplace(options_.out_dir / "video.mp4", camera_, table_top_in_world(scene_));
+    video_->clock().next_due_s = sim_->time();
+    record_frame_ = [this](const ClothSimulator& s) {
+      const int due = video_->clock().frames_due(s.time());
+      if (due > 0) video_->add(depth_camera_.picture(s.state().mesh), due);
+    };
+  }
+
+  /// The pull as the scene's mode executes it (paper §3.4: a force; or a kinematic drag).
+  void pull(const Action& action, EpisodeRecord& record) {
+    const double thickness = scene_.cloth.thickness;
+    if (scene_.planner.mode == PullMode::force) {
+      const Eigen::Vector3d force(action.force * action.direction.x(), action.force * action.direction.y(), 0);
+      execute_force(*sim_, scene_.gripper, thickness, action.grasp_xy, force, scene_.gripper.force_duration,
+                    record_frame_);
+    } else {
+      const double distance = distance_on_table(scene_.table, action.grasp_xy, action.direction, action.distance);
+      record.drag_distance_m = distance;
+      execute_drag(*sim_, scene_.gripper, thickness, action.grasp_xy, scene_.gripper.lift_height,
+                   distance * action.direction, record_frame_);
+    }
+  }
+
+  double sim_time() const { return failed_at_time_ >= 0 ? failed_at_time_ : sim_->time(); }
+
+  static void print_progress(const EpisodeRecord& r, const std::string& halt_reason) {
+    const Flatness& f = r.flatness;
+    spdlog::info("iteration {:2d}: global {:.3f}{}  local {:.0f}  coverage {:.3f}  wrinkles {}{}", r.iteration,
+                 f.global.raw, f.global.normalised ? fmt::format(" ({:.0f} %)", *f.global.normalised) : "",
+                 f.local ? f.local->raw : 0.0, f.coverage.raw, r.wrinkles,
+                 halt_reason.empty() ? "" : "  -> halt: " + halt_reason);
+  }
+
+  const Scene& scene_;
+  const EpisodeOptions& options_;
+  Camera camera_;
+  DepthCamera depth_camera_;
+  std::unique_ptr<ClothSimulator> sim_;
+  PerceptionOptions perception_options_;
+  std::optional<EpisodeVideo> video_;
+  StepObserver record_frame_;   ///< adds video frames while the simulator steps (empty: no video)
+  double failed_at_time_ = -1;  ///< simulated time of a pull that failed (the simulator restarts)
+};
 
 }  // namespace
 
 EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const EpisodeOptions& options) {
-  const auto episode_start = Clock::now();
+  const auto start = Clock::now();
   std::filesystem::create_directories(options.out_dir);
   remove_stale_temporaries(options.out_dir);  // e.g. the partial video of a killed run
-  const Camera camera = scene_camera(scene);
-  DepthCamera depth_camera(scene, camera);
-  auto sim = make_simulator(scene, initial);
-  const PerceptionOptions perception_options =
-      scene_perception_options(scene, wrinkle_method_of(options.method), options.calibration);
-
-  std::optional<EpisodeVideo> video;
-  StepObserver record;
-  if (options.video) {
-    video.emplace(options.out_dir / "video.mp4", camera, table_top_in_world(scene));
-    video->clock().next_due_s = sim->time();
-    record = [&](const ClothSimulator& s) {
-      const int due = video->clock().frames_due(s.time());
-      if (due > 0) video->add(depth_camera.picture(s.state().mesh), due);
-    };
-  }
-
+  EpisodeRun run(scene, initial, options);
   EpisodeResult result;
-  double failed_at_time = -1;  // simulated time of a pull that failed (the simulator restarts)
   for (int iteration = 0;; ++iteration) {
-    nlohmann::json wall;
-    double render_s = 0;
-    auto t = Clock::now();
-    const Observation o = observe(sim->state(), depth_camera, perception_options,
-                                  scene.sim.seed * 7919u + unsigned(iteration), render_s);
-    const Flatness& flatness = o.perception.flatness;
-    wall["render"] = render_s;
-    wall["perceive"] = seconds_since(t) - render_s;
-
-    // Halting (paper §3.1): flat enough, nothing left to flatten, or out of iterations.
-    std::optional<Action> action;
-    const auto& global = flatness.global;
-    if (scene.planner.halt_global_flatness && global.normalised && *global.normalised >= *scene.planner.halt_global_flatness)
-      result.halt_reason = "target reached";
-    else if (iteration >= scene.planner.max_iterations)
-      result.halt_reason = "max iterations";
-    t = Clock::now();
-    if (result.halt_reason.empty()) {
-      action = plan(scene, options, o, iteration);
-      if (!action) result.halt_reason = "no wrinkle";
-    }
-    wall["plan"] = seconds_since(t);
-
-    const Overlay overlay = make_overlay(o, action, iteration);
-    if (options.iteration_images) {
-      write_depth_image(options.out_dir / iteration_name("depth", iteration, ".png"), o.depth);
-      write_image(options.out_dir / iteration_name("overlay", iteration, ".png"), overlay_image(o, overlay));
-    }
-    if (video) {
-      video->set_overlay(overlay_image(o, overlay));
-      // Hold the planned action on screen for half a second before it runs.
-      video->add(depth_camera.picture(sim->state().mesh), 10);
-    }
-
-    nlohmann::json entry = {{"iteration", iteration},
-                            {"flatness", flatness_json(flatness)},
-                            {"coverage_mesh", o.coverage_mesh},
-                            {"state", state_report_json(inspect_state(sim->state()))},
-                            {"wrinkles", o.perception.wrinkles.size()},
-                            {"action", action ? action_json(*action, scene.planner.mode) : nlohmann::json()}};
-    if (action) {
-      // A pull that tears the simulated cloth (SimulationError) ends the episode: the state
-      // before it is restored, so everything written stays valid, and the log says why.
-      const ClothState before = sim->state();
-      const double time_before = sim->time();
-      try {
-        t = Clock::now();
-        if (scene.planner.mode == "force") {
-          const Eigen::Vector3d force(action->force * action->direction.x(), action->force * action->direction.y(), 0);
-          execute_force(*sim, scene.gripper, scene.cloth.thickness, action->grasp_xy, force,
-                        scene.gripper.force_duration, record);
-        } else {
-          const double distance = distance_on_table(scene, action->grasp_xy, action->direction, action->distance);
-          entry["drag_distance_m"] = distance;
-          execute_drag(*sim, scene.gripper, scene.cloth.thickness, action->grasp_xy, scene.gripper.lift_height,
-                       distance * action->direction, record);
-        }
-        wall["execute"] = seconds_since(t);
-        t = Clock::now();
-        const SettleResult settled = settle(*sim, scene.sim, record);
-        wall["settle"] = seconds_since(t);
-        entry["settled"] = settled.settled;
-        ++result.actions;
-      } catch (const SimulationError& e) {
-        sim = make_simulator(scene, before);
-        failed_at_time = time_before;
-        result.halt_reason = std::string("simulation failed: ") + e.what();
-        entry["error"] = e.what();
-        spdlog::warn("iteration {}: {}; the episode ends with the state before this action", iteration, e.what());
-        action.reset();
-      }
-    }
-    entry["sim_time_s"] = failed_at_time >= 0 ? failed_at_time : sim->time();
-    entry["wall_s"] = wall;
-    result.log.push_back(entry);
-    write_log(options.out_dir / "log.jsonl", result.log);
-    if (!options.quiet)
-      spdlog::info("iteration {:2d}: global {:.3f}{}  local {:.0f}  coverage {:.3f}  wrinkles {}{}", iteration,
-                   global.raw, global.normalised ? fmt::format(" ({:.0f} %)", *global.normalised) : "",
-                   flatness.local ? flatness.local->raw : 0.0, flatness.coverage.raw, o.perception.wrinkles.size(),
-                   action ? "" : "  -> halt: " + result.halt_reason);
-    if (!action) break;
+    EpisodeRecord record;
+    const Observation o = run.observe(iteration, record);
+    const std::optional<Action> action = run.decide(o, iteration, record, result.halt_reason);
+    run.show(o, action, iteration);
+    const bool pulled = action && run.execute(*action, record, result);
+    run.log(std::move(record), result, !pulled);
+    if (!pulled) break;
   }
-  if (video) video->finish();
-  save_state(options.out_dir / "final.ply", sim->state());
-  result.sim_time_s = failed_at_time >= 0 ? failed_at_time : sim->time();
-  result.wall_s = seconds_since(episode_start);
-  write_flatness_plot(options.out_dir / "flatness.png", result.log, "flattening with " + options.method);
-  write_file_atomically(options.out_dir / "summary.json", episode_summary(scene, options, result).dump(2) + "\n");
+  run.finish(result, start);
   return result;
 }
 
 nlohmann::json episode_summary(const Scene& scene, const EpisodeOptions& options, const EpisodeResult& result) {
-  nlohmann::json summary = {{"method", options.method},
+  nlohmann::json summary = {{"method", std::string(name_of(options.method))},
                             {"scene", scene.source},
                             {"iterations", result.actions},
                             {"halt_reason", result.halt_reason},
                             {"sim_time_s", result.sim_time_s},
                             {"wall_s", result.wall_s}};
   if (!result.log.empty()) {
-    summary["start"] = result.log.front()["flatness"];
-    summary["end"] = result.log.back()["flatness"];
-    summary["coverage_mesh_start"] = result.log.front()["coverage_mesh"];
-    summary["coverage_mesh_end"] = result.log.back()["coverage_mesh"];
+    summary["start"] = flatness_json(result.log.front().flatness);
+    summary["end"] = flatness_json(result.log.back().flatness);
+    summary["coverage_mesh_start"] = result.log.front().coverage_mesh;
+    summary["coverage_mesh_end"] = result.log.back().coverage_mesh;
   }
   return summary;
 }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "app/episode_log.h"
 #include "clothloop/core/scene.h"
 #include "clothloop/perception/calibration.h"
 #include "clothloop/sim/cloth_state.h"
@@ -14,7 +15,7 @@
 namespace clothloop::app {
 
 struct EpisodeOptions {
-  std::string method = "geometry";     ///< geometry | clustering | random | corner
+  PlannerMethod method = PlannerMethod::geometry;
   std::filesystem::path out_dir;       ///< log.jsonl, summary.json, final.ply, … go here
   bool video = false;                  ///< write video.mp4 of the whole episode
   bool iteration_images = false;       ///< write depth_NNN.png and overlay_NNN.png per iteration
@@ -24,7 +25,7 @@ struct EpisodeOptions {
 
 /// What an episode did, for summaries, reports and the benchmark.
 struct EpisodeResult {
-  std::vector<nlohmann::json> log;  ///< one record per iteration (docs/design.md "File formats")
+  std::vector<EpisodeRecord> log;   ///< one record per iteration, as log.jsonl holds them
   int actions = 0;
   std::string halt_reason;          ///< target reached | no wrinkle | max iterations
   double wall_s = 0.0;

@@ -1,6 +1,7 @@
 // `clothloop perceive`: depth image (+ camera) -> height map -> wrinkles and flatness -> JSON
 // (docs/design.md "File formats"), optionally an overlay PNG. Runs on simulated and real depth
-// images alike: without --camera it assumes Kinect v1 intrinsics and fits the table plane.
+// images alike: without --camera it assumes Kinect v1 intrinsics and fits the table plane;
+// with --scene the table is the scene's (its pose, e.g. a tilt) and so are sensor and camera.
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -9,6 +10,8 @@
 
 #include "app/commands.h"
 #include "app/common_options.h"
+#include "app/scene_camera.h"
+#include "app/scene_perception.h"
 #include "clothloop/core/camera.h"
 #include "clothloop/core/depth_image.h"
 #include "clothloop/core/errors.h"
@@ -17,13 +20,14 @@
 #include "clothloop/perception/calibration.h"
 #include "clothloop/perception/perceive.h"
 #include "clothloop/perception/perception_json.h"
+#include "clothloop/planner/planner.h"
 #include "clothloop/render/overlay.h"
 
 namespace clothloop::app {
 namespace {
 
 struct PerceiveOptions {
-  std::string depth, camera, method = "geometry", out, overlay, calibration;
+  std::string depth, camera, scene, method = "geometry", out, overlay, calibration;
   double flat_area_m2 = 0.0;  // 0 = from the calibration file, else the default scene's cloth
 };
 
@@ -52,27 +56,40 @@ Overlay wrinkle_overlay(const std::vector<Wrinkle>& wrinkles, const std::string&
 }
 
 void perceive(const PerceiveOptions& options) {
-  refuse_overwriting_inputs({options.depth, options.camera, options.calibration}, {options.out, options.overlay});
+  refuse_overwriting_inputs({options.depth, options.camera, options.scene, options.calibration},
+                            {options.out, options.overlay});
   const auto start = std::chrono::steady_clock::now();
   const cv::Mat1f depth = read_depth_image(options.depth);
-  const Camera camera = options.camera.empty() ? Camera::kinect_v1() : read_camera_yaml(options.camera);
+  const std::optional<Scene> scene =
+      options.scene.empty() ? std::nullopt : std::optional<Scene>(load_scene(options.scene));
+  const Camera camera = !options.camera.empty() ? read_camera_yaml(options.camera)
+                        : scene                 ? scene_camera(*scene)
+                                                : Camera::kinect_v1();
   if (depth.cols != camera.width || depth.rows != camera.height)
     throw InputError(options.depth + ": depth image is " + std::to_string(depth.cols) + "x" +
                      std::to_string(depth.rows) + " but the camera " +
-                     (options.camera.empty() ? std::string("(Kinect v1 default)") : "in " + options.camera) +
+                     (!options.camera.empty() ? "in " + options.camera
+                      : scene                 ? "of " + options.scene
+                                              : std::string("(Kinect v1 default)")) +
                      " is " + std::to_string(camera.width) + "x" + std::to_string(camera.height));
   Calibration calibration;
   if (!options.calibration.empty()) calibration = read_calibration(options.calibration);
   const double flat_area = options.flat_area_m2 > 0 ? options.flat_area_m2
                            : calibration.flat_area_m2 ? *calibration.flat_area_m2
+                           : scene ? scene->cloth.size[0] * scene->cloth.size[1]
                            : default_scene().cloth.size[0] * default_scene().cloth.size[1];
   const double read_ms = milliseconds_since(start);
 
-  // One call does it all (perception/perceive.h): without a camera file the table plane is
-  // fitted and the Kinect parameter set used; a camera file with a pose above the table uses
-  // the pose's plane z = 0 and the exact-depth parameters. The local index is geometry's.
+  // One call does it all (perception/perceive.h): with a scene, its table's known top plane
+  // and its sensor; else without a camera file the table plane is fitted and the Kinect
+  // parameter set used, and a camera file with a pose above the table uses the world plane
+  // z = 0 (an untilted table) and the exact-depth parameters. The local index is geometry's.
   PerceptionOptions perception_options;
-  perception_options.method = options.method == "clustering" ? WrinkleMethod::clustering : WrinkleMethod::geometry;
+  if (scene) {
+    perception_options = PerceptionOptions::for_table(Table(scene->table), flat_area);
+    perception_options.sensor = scene_depth_sensor(*scene);
+  }
+  perception_options.method = wrinkle_method_of(parse_choice<PlannerMethod>(options.method, "--method"));
   perception_options.local_flatness = false;
   perception_options.calibration = calibration;
   perception_options.flat_area_m2 = flat_area;
@@ -116,6 +133,7 @@ void perceive(const PerceiveOptions& options) {
   nlohmann::json out = perception_json(options.method, map, flatness, wrinkles);
   out["depth_file"] = options.depth;
   out["camera_file"] = options.camera.empty() ? nlohmann::json(nullptr) : nlohmann::json(options.camera);
+  out["scene_file"] = options.scene.empty() ? nlohmann::json(nullptr) : nlohmann::json(options.scene);
   out["calibration_file"] = options.calibration.empty() ? nlohmann::json(nullptr) : nlohmann::json(options.calibration);
   out["flat_area_m2"] = flat_area;
   out["parameters"] = parameters;
@@ -146,9 +164,13 @@ void add_perceive_command(CLI::App& app, const GlobalOptions& global) {
   auto options = std::make_shared<PerceiveOptions>();
   cmd->add_option("--depth", options->depth, "Depth image: 16-bit PNG in mm (0 = none) or float32 TIFF in m")->required();
   cmd->add_option("--camera", options->camera,
-                  "Camera YAML (default: Kinect v1 intrinsics, table plane fitted by RANSAC)");
+                  "Camera YAML (default: the scene's camera with --scene, else Kinect v1 intrinsics and the "
+                  "table plane fitted by RANSAC)");
+  cmd->add_option("--scene", options->scene,
+                  "Scene YAML the image was rendered from: its table pose (e.g. tilt_deg), sensor noise model "
+                  "and cloth size are used (a camera file holds no table pose)");
   cmd->add_option("--method", options->method, "Wrinkle analysis: geometry (paper §3.3, default) or clustering (§3.2)")
-      ->check(CLI::IsMember({"clustering", "geometry"}));
+      ->check(CLI::IsMember({std::string(name_of(PlannerMethod::clustering)), std::string(name_of(PlannerMethod::geometry))}));
   cmd->add_option("--out", options->out, "Output perception JSON")->required();
   cmd->add_option("--overlay", options->overlay, "Output PNG: depth colour map with the ranked wrinkles");
   cmd->add_option("--calibration", options->calibration, "Calibration JSON: normalises the flatness indexes to 0-100 %");

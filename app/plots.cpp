@@ -9,12 +9,14 @@
 
 namespace clothloop::app {
 
-std::vector<double> flatness_series(const std::vector<nlohmann::json>& log, const std::string& index, bool normalised) {
+std::vector<double> flatness_series(const std::vector<EpisodeRecord>& log, FlatnessIndex index, bool normalised) {
   std::vector<double> values;
   for (const auto& record : log) {
-    const auto& f = record["flatness"];
-    const nlohmann::json* v = f.contains(index) && f[index].is_object() ? &f[index][normalised ? "normalised" : "raw"] : nullptr;
-    values.push_back(v && v->is_number() ? v->get<double>() : NAN);
+    const Flatness& f = record.flatness;
+    const std::optional<FlatnessValue> v = index == FlatnessIndex::global ? f.global
+                                           : index == FlatnessIndex::local ? f.local
+                                                                           : f.coverage;
+    values.push_back(!v ? NAN : !normalised ? v->raw : v->normalised.value_or(NAN));
   }
   return values;
 }
@@ -64,19 +66,19 @@ void write_line_plot(const std::filesystem::path& path, const std::string& title
   commit_temporary(image, path);
 }
 
-void write_flatness_plot(const std::filesystem::path& path, const std::vector<nlohmann::json>& log,
+void write_flatness_plot(const std::filesystem::path& path, const std::vector<EpisodeRecord>& log,
                          const std::string& title) {
-  const auto global = flatness_series(log, "global", true);
+  const auto global = flatness_series(log, FlatnessIndex::global, true);
   const bool calibrated = std::any_of(global.begin(), global.end(), [](double v) { return std::isfinite(v); });
   if (calibrated) {
     write_line_plot(path, title, "normalised flatness (%)",
                     {{"global flatness", global},
-                     {"local flatness", flatness_series(log, "local", true)},
-                     {"coverage", flatness_series(log, "coverage", true)}});
+                     {"local flatness", flatness_series(log, FlatnessIndex::local, true)},
+                     {"coverage", flatness_series(log, FlatnessIndex::coverage, true)}});
   } else {
     write_line_plot(path, title + " (uncalibrated: raw values)", "raw index",
-                    {{"global wrinkledness (nats)", flatness_series(log, "global", false)},
-                     {"coverage", flatness_series(log, "coverage", false)}});
+                    {{"global wrinkledness (nats)", flatness_series(log, FlatnessIndex::global, false)},
+                     {"coverage", flatness_series(log, FlatnessIndex::coverage, false)}});
   }
 }
 

@@ -2,9 +2,10 @@
 #pragma once
 
 #include <filesystem>
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+
+#include "app/episode_log.h"
 
 namespace clothloop::app {
 
@@ -21,11 +22,14 @@ void write_line_plot(const std::filesystem::path& path, const std::string& title
 
 /// Figure-6-style plot of an episode log: normalised global and local flatness and coverage
 /// (raw values when the scene is not calibrated).
-void write_flatness_plot(const std::filesystem::path& path, const std::vector<nlohmann::json>& log,
+void write_flatness_plot(const std::filesystem::path& path, const std::vector<EpisodeRecord>& log,
                          const std::string& title);
 
-/// Values of one flatness index over a log: "global", "local" or "coverage"; `normalised`
-/// picks the normalised value (NaN where it is null).
-std::vector<double> flatness_series(const std::vector<nlohmann::json>& log, const std::string& index, bool normalised);
+/// The flatness indexes of paper §4.2 plus coverage.
+enum class FlatnessIndex { global, local, coverage };
+
+/// Values of one flatness index over a log; `normalised` picks the normalised value (NaN where
+/// there is none).
+std::vector<double> flatness_series(const std::vector<EpisodeRecord>& log, FlatnessIndex index, bool normalised);
 
 }  // namespace clothloop::app

@@ -39,15 +39,13 @@ void run_render(const RenderOptions& o) {
   refuse_overwriting_inputs({o.scene_path, o.state.path, o.state.constraints, o.camera_path},
                             {o.depth_path, camera_yaml_beside(o.depth_path), o.rgb_path, o.mask_path, o.cloud_path});
   Scene scene = scene_or_default(o.scene_path);
-  if (!o.depth_source.empty()) scene.camera.depth_source = o.depth_source;
+  if (!o.depth_source.empty()) scene.camera.depth_source = parse_choice<DepthSource>(o.depth_source, "--depth-source");
   if (!is_depth_extension(o.depth_path))
     throw InputError("--depth " + o.depth_path + ": depth images are .png (16-bit mm) or .tif/.tiff (float32 m)");
   for (const std::string* image : {&o.rgb_path, &o.mask_path})
     if (!image->empty() && std::filesystem::path(*image).extension() != ".png")
       throw InputError(*image + ": colour and mask images are written as .png");
-  const SensorNoise noise = o.noise.empty()
-                                ? parse_sensor_noise(scene.camera.noise, scene.source + ": camera.noise")
-                                : parse_sensor_noise(o.noise, "--noise");
+  const SensorNoise noise = o.noise.empty() ? scene.camera.noise : parse_choice<SensorNoise>(o.noise, "--noise");
   // The camera: a file if given (e.g. the YAML of a real sensor), else the scene's camera
   // `distance` above the table centre looking straight down.
   const Camera camera = o.camera_path.empty() ? scene_camera(scene) : read_camera_yaml(o.camera_path);
@@ -68,7 +66,7 @@ void run_render(const RenderOptions& o) {
 
   write_depth_with_camera(o.depth_path, depth, camera);
   spdlog::info("rendered {}x{} ({} noise, {} cloth pixels) in {:.1f} ms; wrote {} and {}", camera.width,
-               camera.height, to_string(noise), cv::countNonZero(view.cloth_mask), 1000 * wall, o.depth_path,
+               camera.height, name_of(noise), cv::countNonZero(view.cloth_mask), 1000 * wall, o.depth_path,
                camera_yaml_beside(o.depth_path).string());
   if (!o.rgb_path.empty()) {
     write_image(o.rgb_path, view.rgb);
@@ -100,11 +98,11 @@ void add_render_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--mask", o->mask_path, "Output cloth mask (.png, 255 = cloth)");
   cmd->add_option("--cloud", o->cloud_path, "Output point cloud (.ply, world frame, metres)");
   cmd->add_option("--noise", o->noise, "Sensor model: none or kinect (default: camera.noise of the scene)")
-      ->check(CLI::IsMember({"none", "kinect"}));
+      ->check(choice_of<SensorNoise>());
   cmd->add_option("--depth-source", o->depth_source,
                   "mesh (OSMesa) or points (the paper's point path; also reports its difference from OSMesa); "
                   "default: camera.depth_source of the scene")
-      ->check(CLI::IsMember({"mesh", "points"}));
+      ->check(choice_of<DepthSource>());
   cmd->add_option("--camera", o->camera_path, "Camera YAML (default: the scene's camera looking down)");
   cmd->add_option("--seed", o->seed, "Seed of the sensor noise (default: sim.seed of the scene)")
       ->check(seed_value())

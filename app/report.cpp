@@ -7,9 +7,14 @@
 namespace clothloop::app {
 namespace {
 
-std::string cell(const nlohmann::json& index, const char* key) {
-  const auto& v = index.is_object() ? index[key] : nlohmann::json();
-  return v.is_number() ? fmt::format("{:.3f}", v.get<double>()) : "–";
+std::string cell(const std::optional<double>& value) { return value ? fmt::format("{:.3f}", *value) : "–"; }
+
+/// One row of the start/end table: an index's raw and normalised values.
+std::string row(const char* name, const std::optional<FlatnessValue>& start, const std::optional<FlatnessValue>& end) {
+  const auto raw = [](const std::optional<FlatnessValue>& v) { return v ? std::optional<double>(v->raw) : std::nullopt; };
+  const auto normalised = [](const std::optional<FlatnessValue>& v) { return v ? v->normalised : std::nullopt; };
+  return fmt::format("| {} | {} | {} | {} | {} |\n", name, cell(raw(start)), cell(raw(end)), cell(normalised(start)),
+                     cell(normalised(end)));
 }
 
 }  // namespace
@@ -18,18 +23,17 @@ void write_episode_report(const std::filesystem::path& path, const Scene& scene,
                           const EpisodeResult& result) {
   std::string md = "# Flattening episode\n\n";
   md += fmt::format("- scene: `{}`\n- perception / planner: **{}**, pulls executed as `{}`\n", scene.source,
-                    options.method, scene.planner.mode);
+                    name_of(options.method), name_of(scene.planner.mode));
   md += fmt::format("- actions: {} (halted: {})\n- simulated time: {:.1f} s; wall time: {:.1f} s\n\n", result.actions,
                     result.halt_reason, result.sim_time_s, result.wall_s);
   if (!result.log.empty()) {
-    const auto& start = result.log.front()["flatness"];
-    const auto& end = result.log.back()["flatness"];
+    const Flatness& start = result.log.front().flatness;
+    const Flatness& end = result.log.back().flatness;
     md += "| index | start raw | end raw | start % | end % |\n|---|---|---|---|---|\n";
-    for (const char* index : {"global", "local", "coverage"})
-      md += fmt::format("| {} | {} | {} | {} | {} |\n", index, cell(start[index], "raw"), cell(end[index], "raw"),
-                        cell(start[index], "normalised"), cell(end[index], "normalised"));
-    md += fmt::format("\nCoverage of the true mesh: {:.3f} → {:.3f}.\n", result.log.front()["coverage_mesh"].get<double>(),
-                      result.log.back()["coverage_mesh"].get<double>());
+    md += row("global", start.global, end.global) + row("local", start.local, end.local) +
+          row("coverage", start.coverage, end.coverage);
+    md += fmt::format("\nCoverage of the true mesh: {:.3f} → {:.3f}.\n", result.log.front().coverage_mesh,
+                      result.log.back().coverage_mesh);
   }
   md += "\nNormalised flatness: 100 % × (max − value)/(max − min) with the scene's calibration (paper §4.2);"
         " – where the scene is not calibrated.\n\n![flatness per iteration](flatness.png)\n\n";

@@ -7,6 +7,7 @@
 #include "clothloop/core/camera.h"
 #include "clothloop/core/cloth_mesh.h"
 #include "clothloop/core/scene.h"
+#include "clothloop/core/table.h"
 
 namespace clothloop::app {
 
@@ -20,8 +21,7 @@ inline Camera scene_camera(const Scene& scene) {
 /// (node centres rest half a thickness above the table), its top lies half a thickness higher,
 /// along the table normal. A flat cloth's top is then `thickness` above the table.
 inline ClothMesh visible_surface(const ClothMesh& mesh, const Scene& scene) {
-  const double tilt = scene.table.tilt_deg * M_PI / 180.0;
-  const Eigen::Vector3d up(0, -std::sin(tilt), std::cos(tilt));
+  const Eigen::Vector3d up = Table(scene.table).normal_W();
   ClothMesh top = mesh;
   for (auto& x : top.positions) x += 0.5 * scene.cloth.thickness * up;
   return top;

@@ -12,17 +12,12 @@
 
 namespace clothloop::app {
 
-/// The scene table's top face in the world frame: the plane z = 0 rotated by table.tilt_deg
-/// about world x, unit normal (0, −sin θ, cos θ) up, through the origin.
+/// The scene table's top face in the world frame (Table: normal_W, top_offset_W).
 Plane table_top_in_world(const Scene& scene);
 
 /// The depth sensor perception assumes for the scene's camera: kinect_model (clothloop's
 /// Kinect-like noise) for camera.noise kinect, exact otherwise.
 DepthSensor scene_depth_sensor(const Scene& scene);
-
-/// The wrinkle analysis of a planner method: clustering for "clustering", geometry for every
-/// other method (geometry, and random and corner, which plan without wrinkles).
-WrinkleMethod wrinkle_method_of(const std::string& planner_method);
 
 /// Perception options for depth images of `scene`: the table plane from its known pose, the
 /// scene's sensor, the local index always measured (paper §4.2), normalised by `calibration`,

@@ -18,6 +18,7 @@ add_library(clothloop_core
   src/files.cpp
   src/scene.cpp
   src/strict_yaml.cpp
+  src/table.cpp
   ${generated}/default_scene_yaml.h)
 target_include_directories(clothloop_core
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>

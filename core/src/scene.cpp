@@ -14,6 +14,38 @@
 namespace clothloop {
 namespace {
 
+/// One name table per choice: the only place its names are spelled.
+template <typename Choice>
+struct NameTable;
+template <>
+struct NameTable<SensorNoise> {
+  static constexpr std::pair<SensorNoise, const char*> entries[] = {{SensorNoise::none, "none"},
+                                                                    {SensorNoise::kinect, "kinect"}};
+};
+template <>
+struct NameTable<DepthSource> {
+  static constexpr std::pair<DepthSource, const char*> entries[] = {{DepthSource::mesh, "mesh"},
+                                                                    {DepthSource::points, "points"}};
+};
+template <>
+struct NameTable<PlannerMethod> {
+  static constexpr std::pair<PlannerMethod, const char*> entries[] = {{PlannerMethod::geometry, "geometry"},
+                                                                      {PlannerMethod::clustering, "clustering"},
+                                                                      {PlannerMethod::random, "random"},
+                                                                      {PlannerMethod::corner, "corner"}};
+};
+template <>
+struct NameTable<PullMode> {
+  static constexpr std::pair<PullMode, const char*> entries[] = {{PullMode::drag, "drag"}, {PullMode::force, "force"}};
+};
+
+template <typename Choice>
+std::string_view table_name(Choice value) {
+  for (const auto& [v, name] : NameTable<Choice>::entries)
+    if (v == value) return name;
+  return "?";
+}
+
 /// Reads one YAML mapping, remembering which keys were used so unknown ones are reported.
 class Section {
  public:
@@ -48,6 +80,17 @@ class Section {
     T v{};
     read(key, v);
     value = v;
+  }
+
+  /// A choice by its name (NameTable); an unknown name fails at once, naming the key, its
+  /// line and the names allowed.
+  template <typename Choice>
+  void read_choice(const char* key, Choice& value) {
+    std::string text(name_of(value));
+    read(key, text);
+    const std::optional<Choice> parsed = choice_named<Choice>(text);
+    check(key, parsed.has_value(), "must be " + choice_names<Choice>());
+    value = *parsed;
   }
 
   void mark_known(const char* key) { used_.insert(key); }
@@ -227,16 +270,14 @@ void read_camera(Section s, CameraParams& p) {
   s.read("height", p.height);
   s.read("fx", p.fx);
   s.read("fy", p.fy);
-  s.read("noise", p.noise);
-  s.read("depth_source", p.depth_source);
+  s.read_choice("noise", p.noise);
+  s.read_choice("depth_source", p.depth_source);
   s.reject_unknown_keys();
   s.check("distance", positive(p.distance) && p.distance <= 10, "must be in (0, 10] m");
   s.check("width", p.width >= 16 && p.width <= 4096, "must be in [16, 4096] px");
   s.check("height", p.height >= 16 && p.height <= 4096, "must be in [16, 4096] px");
   s.check("fx", in_range(p.fx, 1, 1e5), "must be in [1, 1e5] px");
   s.check("fy", in_range(p.fy, 1, 1e5), "must be in [1, 1e5] px");
-  s.check("noise", p.noise == "none" || p.noise == "kinect", "must be none or kinect");
-  s.check("depth_source", p.depth_source == "mesh" || p.depth_source == "points", "must be mesh or points");
 }
 
 void read_crumple(Section s, CrumpleParams& p) {
@@ -251,8 +292,8 @@ void read_crumple(Section s, CrumpleParams& p) {
 }
 
 void read_planner(Section s, PlannerParams& p) {
-  s.read("method", p.method);
-  s.read("mode", p.mode);
+  s.read_choice("method", p.method);
+  s.read_choice("mode", p.mode);
   s.read("force_min", p.force_min);
   s.read("force_max", p.force_max);
   s.read("score_for_max", p.score_for_max);
@@ -261,9 +302,6 @@ void read_planner(Section s, PlannerParams& p) {
   s.read("max_iterations", p.max_iterations);
   s.read("halt_global_flatness", p.halt_global_flatness);
   s.reject_unknown_keys();
-  s.check("method", p.method == "geometry" || p.method == "clustering" || p.method == "random" ||
-                        p.method == "corner", "must be geometry, clustering, random or corner");
-  s.check("mode", p.mode == "drag" || p.mode == "force", "must be drag or force");
   s.check("force_min", positive(p.force_min), "must be > 0 (N)");
   s.check("score_for_max", positive(p.score_for_max), "must be > 0");
   s.check("pull_min", positive(p.pull_min) && p.pull_min <= 1, "must be in (0, 1] m");
@@ -277,6 +315,51 @@ void read_planner(Section s, PlannerParams& p) {
 }
 
 }  // namespace
+
+std::string_view name_of(SensorNoise value) { return table_name(value); }
+std::string_view name_of(DepthSource value) { return table_name(value); }
+std::string_view name_of(PlannerMethod value) { return table_name(value); }
+std::string_view name_of(PullMode value) { return table_name(value); }
+
+template <typename Choice>
+std::optional<Choice> choice_named(std::string_view name) {
+  for (const auto& [value, n] : NameTable<Choice>::entries)
+    if (name == n) return value;
+  return std::nullopt;
+}
+
+template <typename Choice>
+std::vector<Choice> all_choices() {
+  std::vector<Choice> values;
+  for (const auto& entry : NameTable<Choice>::entries) values.push_back(entry.first);
+  return values;
+}
+
+template <typename Choice>
+std::string choice_names() {
+  const auto& entries = NameTable<Choice>::entries;
+  const size_t n = std::size(entries);
+  std::string text;
+  for (size_t k = 0; k < n; ++k) text += (k == 0 ? "" : k + 1 == n ? " or " : ", ") + std::string(entries[k].second);
+  return text;
+}
+
+template <typename Choice>
+Choice parse_choice(std::string_view name, const std::string& where) {
+  if (const auto value = choice_named<Choice>(name)) return *value;
+  throw InputError(where + ": must be " + choice_names<Choice>() + ", not '" + std::string(name) + "'");
+}
+
+#define CLOTHLOOP_CHOICE(Choice)                                                 \
+  template std::optional<Choice> choice_named<Choice>(std::string_view);         \
+  template std::vector<Choice> all_choices<Choice>();                            \
+  template std::string choice_names<Choice>();                                   \
+  template Choice parse_choice<Choice>(std::string_view, const std::string&);
+CLOTHLOOP_CHOICE(SensorNoise)
+CLOTHLOOP_CHOICE(DepthSource)
+CLOTHLOOP_CHOICE(PlannerMethod)
+CLOTHLOOP_CHOICE(PullMode)
+#undef CLOTHLOOP_CHOICE
 
 Scene parse_scene(const std::string& yaml_text, const std::string& source) {
   // Duplicated keys or sections, aliases and non-scalar keys are refused here.

@@ -68,6 +68,14 @@ PerceptionOptions PerceptionOptions::known_table(const Plane& table_in_world, do
   return o;
 }
 
+double wrinkle_strength_mm_px(const Wrinkle& wrinkle, WrinkleMethod method) {
+  return method == WrinkleMethod::geometry ? wrinkle.score : wrinkle.score * kGeometryScorePerClusteringScore;
+}
+
+PerceptionOptions PerceptionOptions::for_table(const Table& table, double flat_area_m2) {
+  return known_table(Plane{table.normal_W(), table.top_offset_W()}, flat_area_m2);
+}
+
 Perception perceive(const cv::Mat1f& depth_m, const Camera& camera, const PerceptionOptions& options) {
   if (!(options.flat_area_m2 > 0))
     throw InputError("perception: the flat cloth area must be positive, got " + std::to_string(options.flat_area_m2) +

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <random>
 
+#include "clothloop/core/table.h"  // kWorkspaceMargin
+
 namespace clothloop {
 namespace {
 
@@ -59,7 +61,7 @@ std::vector<Eigen::Vector2i> border_pixels(const HeightMap& map) {
 
 /// Completes an action from its grasp pixel, image pull direction and strength in [0, 1]:
 /// world grasp point and direction, force and drag distance, and the pull's end pixel.
-Action make_action(const HeightMap& map, const PlannerParams& params, const std::string& method,
+Action make_action(const HeightMap& map, const PlannerParams& params, PlannerMethod method,
                    const Eigen::Vector2d& grasp_px, const Eigen::Vector2d& direction_px, double strength) {
   Action a;
   a.method = method;
@@ -83,13 +85,10 @@ Eigen::Vector2d away_from(const Eigen::Vector2d& from, const Eigen::Vector2d& po
   return d.norm() > 1e-9 ? Eigen::Vector2d(d.normalized()) : Eigen::Vector2d(1, 0);
 }
 
-/// Space kept between a pull's end and the edge of the workspace (m).
-constexpr double kWorkspaceMargin = 0.03;
-
 /// The two pulls along a wrinkle's perpendicular bisector through its centre (paper §3.4):
 /// from where the bisector leaves the cloth on either side, outwards, nearer border first.
 std::vector<Action> bisector_pulls(const HeightMap& map, const Wrinkle& wrinkle, const PlannerParams& params,
-                                   const std::string& method) {
+                                   PlannerMethod method) {
   const Eigen::Vector2d span = wrinkle.endpoints_px[1] - wrinkle.endpoints_px[0];
   const Eigen::Vector2d along = span.norm() > 1e-9 ? Eigen::Vector2d(span.normalized())
                                                    : Eigen::Vector2d(wrinkle.direction_px.normalized());
@@ -97,7 +96,7 @@ std::vector<Action> bisector_pulls(const HeightMap& map, const Wrinkle& wrinkle,
   double walked_plus = 0, walked_minus = 0;
   const Eigen::Vector2d border_plus = walk_to_border(map, wrinkle.centre_px, across, walked_plus);
   const Eigen::Vector2d border_minus = walk_to_border(map, wrinkle.centre_px, -across, walked_minus);
-  const double strength = wrinkle.score / params.score_for_max;
+  const double strength = pull_strength(wrinkle, method, params);
   Action plus = make_action(map, params, method, border_plus, across, strength);
   Action minus = make_action(map, params, method, border_minus, -across, strength);
   if (walked_plus <= walked_minus) return {plus, minus};
@@ -128,6 +127,14 @@ double reachable_distance(const HeightMap& map, const Action& a, double wanted, 
 
 }  // namespace
 
+WrinkleMethod wrinkle_method_of(PlannerMethod method) {
+  return method == PlannerMethod::clustering ? WrinkleMethod::clustering : WrinkleMethod::geometry;
+}
+
+double pull_strength(const Wrinkle& wrinkle, PlannerMethod method, const PlannerParams& params) {
+  return std::clamp(wrinkle_strength_mm_px(wrinkle, wrinkle_method_of(method)) / params.score_for_max, 0.0, 1.0);
+}
+
 Eigen::Vector3d pixel_to_world(const HeightMap& map, const Eigen::Vector2d& px, double height_mm) {
   return map.camera.camera_to_world * point_above_table(map.camera, map.table, px.x(), px.y(), height_mm);
 }
@@ -138,7 +145,7 @@ Eigen::Vector3d pixel_to_world(const HeightMap& map, const Eigen::Vector2d& px, 
 // by the same wrinkle's farther intersection, then by the next wrinkles' pulls; if none fits
 // whole, the one reaching furthest is shortened to fit.
 std::optional<Action> plan_heuristic(const HeightMap& map, const std::vector<Wrinkle>& wrinkles,
-                                     const PlannerParams& params, const std::string& method) {
+                                     const PlannerParams& params, PlannerMethod method) {
   if (wrinkles.empty()) return std::nullopt;
   std::vector<size_t> by_score(wrinkles.size());
   for (size_t k = 0; k < by_score.size(); ++k) by_score[k] = k;
@@ -171,7 +178,7 @@ std::optional<Action> plan_random(const HeightMap& map, const PlannerParams& par
   std::mt19937_64 rng(seed);
   const Eigen::Vector2d grasp = border[size_t(rng() % border.size())].cast<double>();
   const double strength = double(rng() >> 11) * 0x1.0p-53;
-  return make_action(map, params, "random", grasp, away_from(mask_centroid(map), grasp), strength);
+  return make_action(map, params, PlannerMethod::random, grasp, away_from(mask_centroid(map), grasp), strength);
 }
 
 std::optional<Action> plan_corner(const HeightMap& map, const PlannerParams& params) {
@@ -181,7 +188,7 @@ std::optional<Action> plan_corner(const HeightMap& map, const PlannerParams& par
     return height_at(map, a.template cast<double>()) < height_at(map, b.template cast<double>());
   });
   const Eigen::Vector2d grasp = highest->cast<double>();
-  return make_action(map, params, "corner", grasp, away_from(mask_centroid(map), grasp), 1.0);
+  return make_action(map, params, PlannerMethod::corner, grasp, away_from(mask_centroid(map), grasp), 1.0);
 }
 
 }  // namespace clothloop

@@ -210,20 +210,20 @@ bool intersect_surface(const detail::KeysGrid& surface, double dx, double dy, do
   return false;
 }
 
-// The table box of table_box_corners(): exact ray intersection in the box's own frame, where
+// The table box of Table::corners_W(): exact ray intersection in the box's own frame, where
 // it is axis-aligned: [−sx/2, sx/2] × [−sy/2, sy/2] × [−thickness, 0] (slab method).
 struct TableBox {
   Eigen::Matrix3d camera_to_table;  // rotation: camera-frame directions to the table frame
-  Eigen::Matrix3d table_to_world;   // the tilt about world x
+  Eigen::Matrix3d table_to_world;   // R_WT
   Eigen::Vector3d origin;           // camera centre in the table frame
   Eigen::Vector3d low, high;
 
-  TableBox(const TableParams& table, const Camera& camera) {
-    table_to_world = Eigen::AngleAxisd(table.tilt_deg * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  TableBox(const Table& table, const Camera& camera) {
+    table_to_world = table.X_WT.linear();
     camera_to_table = table_to_world.transpose() * camera.camera_to_world.linear();
-    origin = table_to_world.transpose() * camera.centre();
-    low = {-table.size[0] / 2, -table.size[1] / 2, -Renderer::table_thickness};
-    high = {table.size[0] / 2, table.size[1] / 2, 0.0};
+    origin = table.X_WT.inverse() * camera.centre();
+    low = {-table.half_size[0], -table.half_size[1], -table.depth};
+    high = {table.half_size[0], table.half_size[1], 0.0};
   }
 
   // Ray parameter of the entry point along the camera-frame direction (dx, dy, 1) — with
@@ -272,14 +272,14 @@ struct TableBox {
 
 }  // namespace
 
-RenderResult render_points(const ClothMesh& cloth, const TableParams& table, const Camera& camera,
+RenderResult render_points(const ClothMesh& cloth, const Table& table, const Camera& camera,
                            const PointDepthParams& params) {
   RenderResult result;
   render_points(cloth, table, camera, params, result);
   return result;
 }
 
-void render_points(const ClothMesh& cloth, const TableParams& table, const Camera& camera,
+void render_points(const ClothMesh& cloth, const Table& table, const Camera& camera,
                    const PointDepthParams& params, RenderResult& result) {
   validate(cloth, camera);
   const int w = camera.width, h = camera.height;

@@ -83,19 +83,6 @@ GLuint compile_shader(GLenum type, const char* source) {
 
 }  // namespace
 
-std::array<Eigen::Vector3d, 8> table_box_corners(const TableParams& table, double thickness) {
-  const double hx = table.size[0] / 2, hy = table.size[1] / 2;
-  const Eigen::Matrix3d tilt =
-      Eigen::AngleAxisd(table.tilt_deg * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const double xs[4] = {-hx, hx, hx, -hx}, ys[4] = {-hy, -hy, hy, hy};
-  std::array<Eigen::Vector3d, 8> corners;
-  for (int i = 0; i < 4; ++i) {
-    corners[size_t(i)] = tilt * Eigen::Vector3d(xs[i], ys[i], 0.0);
-    corners[size_t(i + 4)] = tilt * Eigen::Vector3d(xs[i], ys[i], -thickness);
-  }
-  return corners;
-}
-
 struct Renderer::Impl {
   OSMesaContext context = nullptr;
   unsigned char dummy_buffer[4] = {0, 0, 0, 0};  // OSMesa needs a buffer; we draw into the FBO
@@ -297,13 +284,13 @@ Renderer::~Renderer() {
 int Renderer::width() const { return impl_->width; }
 int Renderer::height() const { return impl_->height; }
 
-RenderResult Renderer::render(const ClothMesh& cloth, const TableParams& table, const Camera& camera) {
+RenderResult Renderer::render(const ClothMesh& cloth, const Table& table, const Camera& camera) {
   RenderResult result;
   render(cloth, table, camera, result);
   return result;
 }
 
-void Renderer::render(const ClothMesh& cloth, const TableParams& table, const Camera& camera,
+void Renderer::render(const ClothMesh& cloth, const Table& table, const Camera& camera,
                       RenderResult& result) {
   Impl& gl = *impl_;
   if (camera.width < 1 || camera.height < 1 || !(camera.fx > 0) || !(camera.fy > 0))
@@ -314,7 +301,7 @@ void Renderer::render(const ClothMesh& cloth, const TableParams& table, const Ca
   const int w = gl.width, h = gl.height;
 
   gl.fill_cloth_vertices(cloth);
-  const std::array<Eigen::Vector3d, 8> corners = table_box_corners(table);
+  const std::array<Eigen::Vector3d, 8> corners = table.corners_W();
 
   // Near and far planes hug the scene: the z-buffer then resolves layers far thinner than the
   // cloth thickness (it decides visibility only; metric depth comes from the shader).

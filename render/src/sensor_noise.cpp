@@ -9,14 +9,6 @@
 
 namespace clothloop {
 
-SensorNoise parse_sensor_noise(const std::string& name, const std::string& where) {
-  if (name == "none") return SensorNoise::none;
-  if (name == "kinect") return SensorNoise::kinect;
-  throw InputError(where + ": unknown sensor noise '" + name + "' (expected none or kinect)");
-}
-
-const char* to_string(SensorNoise noise) { return noise == SensorNoise::kinect ? "kinect" : "none"; }
-
 cv::Mat1f apply_sensor_noise(const cv::Mat1f& depth, SensorNoise noise, std::uint64_t seed,
                              const KinectNoise& kinect) {
   cv::Mat1f out = depth.clone();

@@ -14,6 +14,7 @@
 #include "air_drag.h"
 #include "bending.h"
 #include "clothloop/core/errors.h"
+#include "clothloop/core/table.h"
 #include "cloth_links.h"
 #include "contact_layer.h"
 #include "simulation_checks.h"
@@ -105,7 +106,7 @@ void BulletClothSimulator::build_world(const Scene& scene) {
   soft_solver_ = std::make_unique<btDefaultSoftBodySolver>();
   world_ = std::make_unique<btSoftRigidDynamicsWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(),
                                                       collision_config_.get(), soft_solver_.get());
-  const btVector3 gravity(0, 0, -9.81);
+  const btVector3 gravity(0, 0, -kGravity);
   world_->setGravity(gravity);
   btSoftBodyWorldInfo& info = world_->getWorldInfo();
   info.m_gravity = gravity;
@@ -114,17 +115,18 @@ void BulletClothSimulator::build_world(const Scene& scene) {
   info.m_sparsesdf.Initialize();
 
   // The table: a static box whose top face is the plane z = 0 of the table frame.
-  table_shape_ = std::make_unique<btBoxShape>(
-      btVector3(scene.table.size[0] / 2, scene.table.size[1] / 2, kTableThickness / 2));
+  const Table table(scene.table);
+  table_shape_ = std::make_unique<btBoxShape>(btVector3(table.half_size[0], table.half_size[1], table.depth / 2));
   table_shape_->setMargin(0);
-  const double tilt = scene.table.tilt_deg * M_PI / 180.0;
+  const Eigen::Matrix3d& R = table.X_WT.linear();
+  const Eigen::Vector3d centre_W = table.X_WT * Eigen::Vector3d(0, 0, -table.depth / 2);  // the box's centre
   btTransform pose;
-  pose.setBasis(btMatrix3x3(btQuaternion(btVector3(1, 0, 0), tilt)));
-  pose.setOrigin(pose.getBasis() * btVector3(0, 0, -kTableThickness / 2));
+  pose.setBasis(btMatrix3x3(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2)));
+  pose.setOrigin(btVector3(centre_W.x(), centre_W.y(), centre_W.z()));
   btRigidBody::btRigidBodyConstructionInfo info_table(0, nullptr, table_shape_.get());
   info_table.m_startWorldTransform = pose;
   table_ = std::make_unique<btRigidBody>(info_table);
-  table_->setFriction(scene.table.friction);
+  table_->setFriction(table.friction);
   world_->addRigidBody(table_.get());
 }
 

@@ -3,12 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "clothloop/core/table.h"
 #include "clothloop/sim/simulator.h"
 
 namespace clothloop {
 namespace {
 
-constexpr double kG = 9.81;
+constexpr double kG = kGravity;
 
 /// Integrates the elastica from the free end, σ = L − s: d²θ/dσ² = −σ cos θ / c³ with
 /// θ = tip_angle and dθ/dσ = 0 at σ = 0 (no moment at the tip), by RK4 over the whole overhang.

@@ -4,13 +4,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "clothloop/core/table.h"
+
 namespace clothloop {
 
 ClothState flat_cloth(const Scene& scene, double height) {
   const int cols = scene.cloth.resolution[0], rows = scene.cloth.resolution[1];
   const double dx = scene.cloth.size[0] / (cols - 1), dy = scene.cloth.size[1] / (rows - 1);
-  const Eigen::Matrix3d tilt =
-      Eigen::AngleAxisd(scene.table.tilt_deg * M_PI / 180.0, Eigen::Vector3d::UnitX()).matrix();
+  const Table table(scene.table);
   ClothState state;
   state.mesh.rows = rows;
   state.mesh.cols = cols;
@@ -18,8 +19,8 @@ ClothState flat_cloth(const Scene& scene, double height) {
   const double z = scene.cloth.thickness / 2 + height;  // node centres sit half a thickness up
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c)
-      state.mesh.positions.push_back(tilt * Eigen::Vector3d((c - (cols - 1) / 2.0) * dx,
-                                                            (r - (rows - 1) / 2.0) * dy, z));
+      state.mesh.positions.push_back(table.X_WT * Eigen::Vector3d((c - (cols - 1) / 2.0) * dx,
+                                                                  (r - (rows - 1) / 2.0) * dy, z));
   state.mesh.faces = grid_faces(rows, cols);
   state.velocities.assign(state.mesh.positions.size(), Eigen::Vector3d::Zero());
   // Each node carries the mass of the area it stands for (a cell, half a cell on an edge, a

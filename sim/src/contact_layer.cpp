@@ -7,6 +7,7 @@
 #include <string>
 
 #include "clothloop/core/errors.h"
+#include "clothloop/core/table.h"
 #include "simulation_checks.h"
 
 namespace clothloop::sim_detail {
@@ -66,10 +67,11 @@ std::unique_ptr<ContactLayer> make_contact_layer(const Scene& scene, const Cloth
   ContactParams contact;
   contact.table_contact = table_contact;
   contact.node_radius = scene.cloth.thickness / 2;
-  contact.table_friction = scene.table.friction;
-  contact.table_to_world = Eigen::AngleAxisd(scene.table.tilt_deg * M_PI / 180.0, Vector3d::UnitX()).matrix();
-  contact.table_half_size = {scene.table.size[0] / 2, scene.table.size[1] / 2};
-  contact.table_thickness = kTableThickness;
+  const Table table(scene.table);  // its frame's origin is the world's
+  contact.table_friction = table.friction;
+  contact.table_to_world = table.X_WT.linear();
+  contact.table_half_size = table.half_size;
+  contact.table_thickness = table.depth;
   contact.self_collision = scene.cloth.self_collision;
   contact.layer_distance = scene.cloth.thickness;
   contact.cloth_friction = scene.cloth.friction;

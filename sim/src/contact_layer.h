@@ -45,9 +45,6 @@ struct ParticleView {
   const std::vector<char>* exempt = nullptr;
 };
 
-/// Depth of the table box below its top face (m); Bullet's box and the renderer's are the same.
-constexpr double kTableThickness = 0.05;
-
 /// Link passes alternated with the table contact while the cloth is at the table's edge
 /// (ContactLayer::set_table_link_rounds). 10 keeps a cloth draped over an edge below 10 %
 /// strain and lets a drag pull it back up without tearing (tests/sim/table_edge_test.cpp);

@@ -23,6 +23,7 @@
 #include "air_drag.h"
 #include "bending.h"
 #include "clothloop/core/errors.h"
+#include "clothloop/core/table.h"
 #include "cloth_links.h"
 #include "contact_layer.h"
 #include "simulation_checks.h"
@@ -33,7 +34,7 @@ namespace {
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
-const Vector3d kGravity(0, 0, -9.81);
+const Vector3d kGravity_W = gravity_W();
 
 /// A link of the cloth with its spring constant and the band its length must stay in.
 struct Spring {
@@ -187,7 +188,7 @@ MassSpringSimulator::MassSpringSimulator(const Scene& scene, const ClothState& i
 void MassSpringSimulator::add_forces(const std::vector<Vector3d>& x, std::vector<Vector3d>& f) const {
   const size_t n = x.size();
   f.resize(n);
-  for (size_t i = 0; i < n; ++i) f[i] = mass_[i] * kGravity + external_[i];
+  for (size_t i = 0; i < n; ++i) f[i] = mass_[i] * kGravity_W + external_[i];
   for (const Spring& s : springs_) {
     const Vector3d d = x[size_t(s.a)] - x[size_t(s.b)];
     const double length = d.norm();

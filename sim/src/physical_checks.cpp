@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "clothloop/core/table.h"
 #include "clothloop/sim/simulator.h"
 #include "mesh_checks.h"
 
@@ -10,7 +11,7 @@ namespace clothloop {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr double kG = 9.81;
+constexpr double kG = kGravity;
 
 Eigen::Vector3d centre(const ClothState& s) {
   Eigen::Vector3d c = Eigen::Vector3d::Zero();

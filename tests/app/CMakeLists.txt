@@ -5,3 +5,8 @@ clothloop_test(app_tests
 clothloop_test(app_input_tests
   SOURCES hostile_input_app_test.cpp
   LABELS sanitize)
+# The typed episode log and its errors: quick (one bench run that reads a corrupt log).
+clothloop_test(episode_log_tests
+  SOURCES episode_log_test.cpp
+  LIBS clothloop_app
+  LABELS sanitize)

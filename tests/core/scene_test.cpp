@@ -81,7 +81,7 @@ TEST(Scene, OutOfRangeValuesAreRejected) {
   EXPECT_NE(error_of("planner: {force_min: 5, force_max: 1}").find("force_max"), std::string::npos);
   EXPECT_NE(error_of("sim: {backend: physx}").find("backend"), std::string::npos);
   EXPECT_NE(error_of("camera: {depth_source: lidar}").find("depth_source"), std::string::npos);
-  EXPECT_EQ(parse_scene("camera: {depth_source: points}", "s.yaml").camera.depth_source, "points");
+  EXPECT_EQ(parse_scene("camera: {depth_source: points}", "s.yaml").camera.depth_source, DepthSource::points);
 }
 
 }  // namespace

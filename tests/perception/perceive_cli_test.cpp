@@ -135,6 +135,34 @@ TEST(PerceiveCommand, SimulatedRidgeWithCameraFileAndCalibration) {
   EXPECT_TRUE(j["flatness"]["global"]["normalised"].is_number());
 }
 
+TEST(PerceiveCommand, TheSceneGivesTheTablePoseACameraFileLacks) {
+  // A flat 0.3 m cloth on a table tilted by 10° about world x, as `render` would image it: the
+  // camera file alone implies an untilted table (half the table counts as cloth); --scene
+  // gives the table's pose.
+  const double tilt = 10.0 * std::numbers::pi / 180.0;
+  const fs::path depth = scratch_dir() / "tilted.tiff", camera_file = scratch_dir() / "tilted.yaml";
+  const fs::path scene = scratch_dir() / "tilted_scene.yaml";
+  write_depth_image(depth, test::render_depth(test::test_camera(), [=](double x, double y) {
+    const bool on_cloth = std::abs(x) <= 0.15 && std::abs(y) <= 0.15 * std::cos(tilt);
+    return y * std::tan(tilt) + (on_cloth ? 0.002 / std::cos(tilt) : 0.0);
+  }, 0.2));
+  write_camera_yaml(camera_file, test::test_camera());
+  std::ofstream(scene) << "table: {tilt_deg: 10}\ncloth: {size: [0.3, 0.3]}\n";
+  const fs::path untilted = scratch_dir() / "untilted.json", posed = scratch_dir() / "posed.json";
+  RUN_OR_SKIP(without, "--depth " + quoted(depth) + " --camera " + quoted(camera_file) + " --flat-area 0.09 --out " +
+                           quoted(untilted));
+  ASSERT_EQ(without.code, 0) << without.output;
+  EXPECT_GT(read_json(untilted)["flatness"]["coverage"]["raw"].get<double>(), 1.5);
+  RUN_OR_SKIP(with, "--depth " + quoted(depth) + " --camera " + quoted(camera_file) + " --scene " + quoted(scene) +
+                        " --out " + quoted(posed));
+  ASSERT_EQ(with.code, 0) << with.output;
+  const nlohmann::json j = read_json(posed);
+  EXPECT_NEAR(j["flatness"]["coverage"]["raw"].get<double>(), 1.0, 0.03);  // flat area from the scene's cloth
+  EXPECT_LT(j["flatness"]["global"]["raw"].get<double>(), 0.05);
+  EXPECT_TRUE(j["wrinkles"].empty());
+  EXPECT_EQ(j["scene_file"].get<std::string>(), scene.string());
+}
+
 // Bad input files, written once.
 struct BadFiles {
   fs::path eight_bit, empty, zeros, nan_tiff, camera_missing_fx, small_camera;

@@ -1,4 +1,4 @@
 clothloop_test(planner_tests
-  SOURCES planner_test.cpp
+  SOURCES planner_test.cpp pull_strength_test.cpp
   LIBS clothloop_planner
   LABELS sanitize)

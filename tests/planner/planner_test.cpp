@@ -42,7 +42,7 @@ TEST(Heuristic, GraspsTheNearerBorderOnTheBisectorAndPullsAway) {
   // A horizontal wrinkle at v = 200: the bisector is vertical; the border above (v = 90) is
   // nearer than the one below (v = 390).
   const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 200}, {350, 200}, 500)};
-  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, "geometry");
+  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
   EXPECT_NEAR(action->grasp_px.x(), 300, 1.0);
   EXPECT_NEAR(action->grasp_px.y(), 90, 1.0);
@@ -58,7 +58,7 @@ TEST(Heuristic, GraspsTheNearerBorderOnTheBisectorAndPullsAway) {
 TEST(Heuristic, DiagonalWrinkleIsPulledPerpendicularlyAwayFromItsCentre) {
   const HeightMap map = rectangle_cloth(120, 520, 40, 440);
   const Wrinkle w = straight_wrinkle({300, 260}, {360, 200}, 800);  // 45° in the image
-  const auto action = plan_heuristic(map, {w}, PlannerParams{}, "geometry");
+  const auto action = plan_heuristic(map, {w}, PlannerParams{}, PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
   // The grasp lies on the bisector through the centre, on the cloth border.
   const Eigen::Vector2d along = w.direction_px, offset = action->grasp_px - w.centre_px;
@@ -82,7 +82,7 @@ TEST(Heuristic, TargetsTheTopScoredWrinkleAndScalesTheForceWithItsScore) {
   params.score_for_max = 1000.0;
   const std::vector<Wrinkle> wrinkles{straight_wrinkle({200, 150}, {260, 150}, 250),
                                       straight_wrinkle({300, 300}, {300, 360}, 500)};
-  const auto action = plan_heuristic(map, wrinkles, params, "geometry");
+  const auto action = plan_heuristic(map, wrinkles, params, PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
   EXPECT_EQ(action->wrinkle_rank, 2);
   EXPECT_NEAR(action->force, 2.0, 1e-12);  // half of score_for_max: halfway between the clamps
@@ -91,11 +91,11 @@ TEST(Heuristic, TargetsTheTopScoredWrinkleAndScalesTheForceWithItsScore) {
   EXPECT_NEAR(action->grasp_px.x(), 170, 1.0);
   EXPECT_LT(action->direction.x(), -0.999);
   const std::vector<Wrinkle> huge{straight_wrinkle({200, 150}, {260, 150}, 1e6)};
-  EXPECT_DOUBLE_EQ(plan_heuristic(map, huge, params, "geometry")->force, 3.0);  // clamped
+  EXPECT_DOUBLE_EQ(plan_heuristic(map, huge, params, PlannerMethod::geometry)->force, 3.0);  // clamped
 }
 
 TEST(Heuristic, NoWrinkleMeansNoAction) {
-  EXPECT_FALSE(plan_heuristic(rectangle_cloth(170, 470, 90, 390), {}, PlannerParams{}, "geometry"));
+  EXPECT_FALSE(plan_heuristic(rectangle_cloth(170, 470, 90, 390), {}, PlannerParams{}, PlannerMethod::geometry));
 }
 
 /// `map` with no data (NaN height: neither table nor cloth) in image rows v < v_end.
@@ -109,7 +109,7 @@ TEST(Heuristic, PullLeavingTheWorkspaceIsReplacedByTheFartherBorder) {
   HeightMap map = rectangle_cloth(170, 470, 40, 300);
   blank_rows_above(map, 20);
   const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 100}, {350, 100}, 2000)};
-  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, "geometry");
+  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
   EXPECT_NEAR(action->grasp_px.y(), 300, 1.0);      // the farther border
   EXPECT_NEAR(action->direction.y(), -1.0, 1e-6);  // pulled down the image, still away from the wrinkle
@@ -120,7 +120,7 @@ TEST(Heuristic, PullLeavingTheWorkspaceIsReplacedByTheFartherBorder) {
 TEST(Heuristic, WithTheWorkspaceAroundTheNearerBorderItsPullIsKept) {
   HeightMap map = rectangle_cloth(170, 470, 100, 300);  // 100 px of table above the cloth
   const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 160}, {350, 160}, 2000)};
-  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, "geometry");
+  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
   EXPECT_NEAR(action->grasp_px.y(), 100, 1.0);
   EXPECT_NEAR(action->direction.y(), 1.0, 1e-6);
@@ -132,7 +132,7 @@ TEST(Heuristic, WhenNoPullFitsTheFurthestReachingOneIsShortened) {
   blank_rows_above(map, 30);
   map.height_mm.rowRange(451, 480).setTo(std::numeric_limits<float>::quiet_NaN());
   const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 200}, {350, 200}, 2000)};
-  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, "geometry");
+  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
   EXPECT_LT(action->distance, PlannerParams{}.pull_max);
   EXPECT_GE(action->distance, PlannerParams{}.pull_min);

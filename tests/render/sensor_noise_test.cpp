@@ -116,10 +116,10 @@ TEST(SensorNoise, IsDeterministicForASeed) {
 }
 
 TEST(SensorNoise, ParsesNamesAndRejectsOthers) {
-  EXPECT_EQ(parse_sensor_noise("none", "x"), SensorNoise::none);
-  EXPECT_EQ(parse_sensor_noise("kinect", "x"), SensorNoise::kinect);
+  EXPECT_EQ(parse_choice<SensorNoise>("none", "x"), SensorNoise::none);
+  EXPECT_EQ(parse_choice<SensorNoise>("kinect", "x"), SensorNoise::kinect);
   try {
-    parse_sensor_noise("kinnect", "scene.yaml: camera.noise");
+    parse_choice<SensorNoise>("kinnect", "scene.yaml: camera.noise");
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("scene.yaml: camera.noise"), std::string::npos);

@@ -8,10 +8,59 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "clothloop/core/fabric.h"
 
 namespace clothloop {
+
+// Choices. Each has one name table (scene.cpp): YAML, the command line and every file that
+// writes a choice use its names, and nothing downstream compares strings.
+
+/// Which sensor imperfections to simulate (camera.noise).
+enum class SensorNoise {
+  none,    ///< the exact rendered depth
+  kinect,  ///< structured-light depth camera (Kinect v1 like), render/sensor_noise.h
+};
+
+/// How the depth image is made (camera.depth_source).
+enum class DepthSource {
+  mesh,    ///< OSMesa rasterises the cloth's triangles
+  points,  ///< the paper's path: visible particles, hidden-point removal, cubic range map
+};
+
+/// The flattening planner (planner.method, `--method`): the paper's two perception methods
+/// and two baselines.
+enum class PlannerMethod { geometry, clustering, random, corner };
+
+/// How a planned pull is executed (planner.mode).
+enum class PullMode {
+  drag,   ///< kinematic: grasp, lift, move by the planned distance, release
+  force,  ///< the paper's: a force of the planned magnitude for gripper.force_duration
+};
+
+/// The name of a choice, as YAML and the command line write it.
+std::string_view name_of(SensorNoise value);
+std::string_view name_of(DepthSource value);
+std::string_view name_of(PlannerMethod value);
+std::string_view name_of(PullMode value);
+
+/// The choice called `name`; nothing if no value has that name. Defined for the enums above.
+template <typename Choice>
+std::optional<Choice> choice_named(std::string_view name);
+
+/// Every value of a choice in declaration order (e.g. the planner methods).
+template <typename Choice>
+std::vector<Choice> all_choices();
+
+/// The names for messages: "geometry, clustering, random or corner".
+template <typename Choice>
+std::string choice_names();
+
+/// choice_named(name), or InputError "`where`: must be <names>, not '<name>'".
+template <typename Choice>
+Choice parse_choice(std::string_view name, const std::string& where);
 
 /// The cloth: a rectangular grid of nodes in the table plane before it is dropped.
 /// Its material is physical (fabric.h): `material` names a preset, the FabricMaterial keys
@@ -72,10 +121,8 @@ struct CameraParams {
   int height = 480;
   double fx = 525.0;
   double fy = 525.0;
-  std::string noise = "none";   ///< none | kinect
-  /// How the depth image is made: mesh (OSMesa rasterises the cloth's triangles) | points
-  /// (the paper's path: visible particles, hidden-point removal, cubic range map).
-  std::string depth_source = "mesh";
+  SensorNoise noise = SensorNoise::none;
+  DepthSource depth_source = DepthSource::mesh;
 };
 
 /// Grasp-and-drop crumpling.
@@ -87,8 +134,8 @@ struct CrumpleParams {
 
 /// The flattening planner.
 struct PlannerParams {
-  std::string method = "geometry";             ///< geometry | clustering | random | corner
-  std::string mode = "drag";                   ///< how a pull is executed: drag (kinematic) | force (paper)
+  PlannerMethod method = PlannerMethod::geometry;
+  PullMode mode = PullMode::drag;              ///< how a pull is executed
   double force_min = 0.5;                      ///< N
   double force_max = 3.0;                      ///< N
   /// Wrinkle score (mm of height × px of length) that earns force_max; lower scores scale

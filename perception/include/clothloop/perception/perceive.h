@@ -15,6 +15,7 @@
 #include <opencv2/core.hpp>
 
 #include "clothloop/core/camera.h"
+#include "clothloop/core/table.h"
 #include "clothloop/perception/calibration.h"
 #include "clothloop/perception/clustering.h"
 #include "clothloop/perception/flatness.h"
@@ -62,6 +63,20 @@ enum class WrinkleMethod {
 /// Lower-case name ("geometry", "clustering").
 const char* to_string(WrinkleMethod method);
 
+/// Geometry score (height mm × length px) per clustering score (Σ feature mm over the wrinkle's
+/// pixels), 1/px: the reciprocal of the width over which the deviation feature sums a ridge.
+/// Measured on synthetic Gaussian ridges 5–30 mm high, σ 5–20 mm, 0.15–0.3 m long, seen from
+/// 1 m: the ratio of the two analyses' scores of one ridge lay in 0.185–0.221
+/// (tests/planner/pull_strength_test.cpp). Mean feature × length, the other candidate, varied
+/// by a factor of two with the ridge's width.
+inline constexpr double kGeometryScorePerClusteringScore = 0.2;
+
+/// A wrinkle's strength with one meaning for both analyses, the quantity the planner scales its
+/// pull by (paper §3.4: the pull grows with the wrinkle): ridge height (mm) × length (px), the
+/// unit of the geometry score. Geometry: its score. Clustering, which measures no height: its
+/// score × kGeometryScorePerClusteringScore. Each method's Wrinkle::score keeps its own unit.
+double wrinkle_strength_mm_px(const Wrinkle& wrinkle, WrinkleMethod method);
+
 /// What perceive() does with a depth image.
 struct PerceptionOptions {
   WrinkleMethod method = WrinkleMethod::geometry;
@@ -82,6 +97,8 @@ struct PerceptionOptions {
 
   /// Options for a scene whose table pose is known: `table_in_world` is its top plane.
   static PerceptionOptions known_table(const Plane& table_in_world, double flat_area_m2);
+  /// The same for a Table: its top face (Table::normal_W, top_offset_W).
+  static PerceptionOptions for_table(const Table& table, double flat_area_m2);
 };
 
 /// What perception made of one depth image.

@@ -10,13 +10,14 @@
 
 #include "clothloop/core/scene.h"
 #include "clothloop/perception/height_map.h"
+#include "clothloop/perception/perceive.h"
 #include "clothloop/perception/wrinkle.h"
 
 namespace clothloop {
 
 /// One single-arm action: grasp the cloth border at a point and pull it along the table.
 struct Action {
-  std::string method;                  ///< planner that chose it: geometry, clustering, random, corner
+  PlannerMethod method = PlannerMethod::geometry;  ///< planner that chose it
   Eigen::Vector2d grasp_px{0, 0};      ///< grasp point in the depth image (u, v)
   Eigen::Vector2d grasp_xy{0, 0};      ///< the same point in the world, on the table plane (m)
   Eigen::Vector2d direction{1, 0};     ///< unit pull direction in the world table plane
@@ -26,12 +27,21 @@ struct Action {
   int wrinkle_rank = 0;                ///< the wrinkle it targets (1 = largest); 0 = none
 };
 
+/// The wrinkle analysis a planner method plans on: clustering for clustering, geometry for
+/// every other method (geometry, and random and corner, which plan without wrinkles).
+WrinkleMethod wrinkle_method_of(PlannerMethod method);
+
+/// The strength in [0, 1] of the pull for `wrinkle` found by `method`'s analysis:
+/// wrinkle_strength_mm_px / score_for_max, clamped. It sets force and drag distance linearly
+/// between their minimum and maximum (make_action).
+double pull_strength(const Wrinkle& wrinkle, PlannerMethod method, const PlannerParams& params);
+
 /// The paper's greedy heuristic: take the top-scored wrinkle, its centre and endpoints along
 /// the principal direction, the perpendicular bisector through the centre, its intersections
 /// with the cloth border on both sides; grasp the intersection nearer the centre and pull
 /// along the bisector away from the wrinkle. Nothing when there is no wrinkle.
 std::optional<Action> plan_heuristic(const HeightMap& map, const std::vector<Wrinkle>& wrinkles,
-                                     const PlannerParams& params, const std::string& method);
+                                     const PlannerParams& params, PlannerMethod method);
 
 /// Baseline: a random border pixel pulled outwards (away from the cloth centroid) with a
 /// random strength; driven only by `seed`.

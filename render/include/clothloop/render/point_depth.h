@@ -59,14 +59,14 @@ std::vector<char> visible_points(const std::vector<Eigen::Vector3d>& points_worl
 /// Cloth depth: for a grid mesh (ClothMesh::is_grid, rows, cols ≥ 2) the pixel ray is
 /// intersected with the surface that Keys cubic convolution interpolates over the particles'
 /// (row, col) grid; other meshes fall back to the triangles' planes (linear interpolation).
-/// Table depth: exact ray intersection with the table box of table_box_corners(table).
+/// Table depth: exact ray intersection with the table box of Table::corners_W().
 /// Throws std::invalid_argument for a face index outside the mesh or a camera with
 /// non-positive size or focal lengths. Thread-safe (per-thread scratch buffers).
-RenderResult render_points(const ClothMesh& cloth, const TableParams& table, const Camera& camera,
+RenderResult render_points(const ClothMesh& cloth, const Table& table, const Camera& camera,
                            const PointDepthParams& params = {});
 
 /// As above, reusing the images already in `result` (no image allocation when sizes match).
-void render_points(const ClothMesh& cloth, const TableParams& table, const Camera& camera,
+void render_points(const ClothMesh& cloth, const Table& table, const Camera& camera,
                    const PointDepthParams& params, RenderResult& result);
 
 /// Statistics of |a − b| (metres) over the pixels where both depths are finite and the mask

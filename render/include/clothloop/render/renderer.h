@@ -10,6 +10,7 @@
 #include "clothloop/core/camera.h"
 #include "clothloop/core/cloth_mesh.h"
 #include "clothloop/core/scene.h"
+#include "clothloop/core/table.h"
 
 namespace clothloop {
 
@@ -31,15 +32,11 @@ struct RenderResult {
 
 /// Off-screen renderer owning one OSMesa (Mesa llvmpipe) OpenGL 3.3 core context and its
 /// framebuffer. Create once and reuse: GL objects and image buffers persist across frames.
-/// Scene: the cloth (triangles, double-sided) and the table, a static box whose top face is
-/// the rectangle TableParams::size centred at the origin in the plane z = 0, `table_thickness`
-/// deep, rotated by TableParams::tilt_deg about the world x axis.
+/// Scene: the cloth (triangles, double-sided) and the table, the static box of core/table.h
+/// (Table::corners_W: its pose X_WT, top face and depth).
 /// A Renderer must be used by one thread at a time; separate Renderers may run in parallel.
 class Renderer {
  public:
-  /// Thickness of the rendered table box below its top face (m).
-  static constexpr double table_thickness = 0.05;
-
   /// Creates the context and a width × height framebuffer (pixels). Throws std::runtime_error
   /// if OSMesa cannot create an OpenGL 3.3 context.
   Renderer(int width, int height);
@@ -50,10 +47,10 @@ class Renderer {
   /// Renders the cloth on the table as seen by `camera`. If the camera's image size differs
   /// from the framebuffer's, the framebuffer is resized (slow; keep one size per Renderer).
   /// Throws std::invalid_argument for a mesh face indexing outside `cloth.positions`.
-  RenderResult render(const ClothMesh& cloth, const TableParams& table, const Camera& camera);
+  RenderResult render(const ClothMesh& cloth, const Table& table, const Camera& camera);
 
   /// As above, reusing the images already in `result` (no allocation when sizes match).
-  void render(const ClothMesh& cloth, const TableParams& table, const Camera& camera,
+  void render(const ClothMesh& cloth, const Table& table, const Camera& camera,
               RenderResult& result);
 
   int width() const;
@@ -63,10 +60,5 @@ class Renderer {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-/// The rendered table box (world frame, metres): the 8 corners of its top face (z = 0 before
-/// tilt) and bottom face, top face first in counter-clockwise order seen from above.
-std::array<Eigen::Vector3d, 8> table_box_corners(const TableParams& table,
-                                                 double thickness = Renderer::table_thickness);
 
 }  // namespace clothloop

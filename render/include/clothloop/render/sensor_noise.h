@@ -3,19 +3,10 @@
 
 #include <cstdint>
 #include <opencv2/core.hpp>
-#include <string>
+
+#include "clothloop/core/scene.h"  // SensorNoise and its names
 
 namespace clothloop {
-
-/// Which sensor imperfections to simulate (scene key camera.noise).
-enum class SensorNoise {
-  none,    ///< the exact rendered depth
-  kinect,  ///< structured-light depth camera (Kinect v1 like), see KinectNoise
-};
-
-/// Parses "none" | "kinect"; throws InputError naming `where` (file, option) otherwise.
-SensorNoise parse_sensor_noise(const std::string& name, const std::string& where);
-const char* to_string(SensorNoise noise);
 
 /// Parameters of the Kinect-like model. Defaults follow the axial noise of Kinect v1
 /// (Khoshelham & Elberink 2012, Nguyen et al. 2012: σ grows with the square of depth).

@@ -1,0 +1,187 @@
+#include "app/episode_log.h"
+
+#include <fstream>
+
+#include "app/state_report_json.h"
+#include "clothloop/core/errors.h"
+#include "clothloop/core/files.h"
+#include "clothloop/perception/perception_json.h"
+
+namespace clothloop::app {
+namespace {
+
+using nlohmann::json;
+
+json pair(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
+
+json action_json(const LoggedAction& logged) {
+  const Action& a = logged.action;
+  return {{"method", std::string(name_of(a.method))},
+          {"mode", std::string(name_of(logged.mode))},
+          {"grasp_px", pair(a.grasp_px)},
+          {"grasp_xy", pair(a.grasp_xy)},
+          {"direction", pair(a.direction)},
+          {"force_n", a.force},
+          {"distance_m", a.distance},
+          {"wrinkle_rank", a.wrinkle_rank}};
+}
+
+/// Reads fields of one JSON object, naming `where` and the field in every error.
+class Fields {
+ public:
+  Fields(const json& object, std::string where) : object_(object), where_(std::move(where)) {
+    if (!object_.is_object()) throw InputError(where_ + ": must be a JSON object");
+  }
+
+  const json& at(const char* key) const {
+    const auto it = object_.find(key);
+    if (it == object_.end()) throw InputError(where_ + ": missing field '" + key + "'");
+    return *it;
+  }
+  bool has(const char* key) const { return object_.contains(key) && !object_[key].is_null(); }
+  std::string where(const char* key) const { return where_ + ": '" + key + "'"; }
+
+  template <typename T>
+  T get(const char* key) const {
+    const json& value = at(key);
+    if constexpr (std::is_same_v<T, bool>) {
+      if (!value.is_boolean()) throw InputError(where(key) + " must be true or false");
+    } else if constexpr (std::is_arithmetic_v<T>) {
+      if (!value.is_number()) throw InputError(where(key) + " must be a number");
+      if constexpr (std::is_integral_v<T>)
+        if (!value.is_number_integer()) throw InputError(where(key) + " must be a whole number");
+    } else {
+      if (!value.is_string()) throw InputError(where(key) + " must be a string");
+    }
+    return value.get<T>();
+  }
+  template <typename T>
+  std::optional<T> optional(const char* key) const {
+    return has(key) ? std::optional<T>(get<T>(key)) : std::nullopt;
+  }
+  Eigen::Vector2d vector2(const char* key) const {
+    const json& value = at(key);
+    if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number())
+      throw InputError(where(key) + " must be two numbers");
+    return {value[0].get<double>(), value[1].get<double>()};
+  }
+  template <typename Choice>
+  Choice choice(const char* key) const {
+    return parse_choice<Choice>(get<std::string>(key), where(key));
+  }
+
+ private:
+  const json& object_;
+  std::string where_;
+};
+
+FlatnessValue flatness_value(const json& value, const std::string& where) {
+  const Fields f(value, where);
+  return {f.get<double>("raw"), f.optional<double>("normalised")};
+}
+
+LoggedAction action_from_json(const json& value, const std::string& where) {
+  const Fields f(value, where);
+  LoggedAction logged;
+  Action& a = logged.action;
+  a.method = f.choice<PlannerMethod>("method");
+  logged.mode = f.choice<PullMode>("mode");
+  a.grasp_px = f.vector2("grasp_px");
+  a.grasp_xy = f.vector2("grasp_xy");
+  a.direction = f.vector2("direction");
+  a.force = f.get<double>("force_n");
+  a.distance = f.get<double>("distance_m");
+  a.wrinkle_rank = f.get<int>("wrinkle_rank");
+  return logged;
+}
+
+StateReport state_from_json(const json& value, const std::string& where) {
+  const Fields f(value, where);
+  StateReport r;
+  r.nodes = f.get<int>("nodes");
+  r.faces = f.get<int>("faces");
+  r.intersecting_triangle_pairs = f.get<int>("intersecting_triangle_pairs");
+  r.max_strain = f.get<double>("max_strain");
+  r.max_strain_signed = f.get<double>("max_strain_signed");
+  r.max_speed = f.get<double>("max_speed_m_s");
+  r.mean_speed = f.get<double>("mean_speed_m_s");
+  return r;
+}
+
+StageTimes times_from_json(const json& value, const std::string& where) {
+  const Fields f(value, where);
+  return {f.get<double>("render"), f.get<double>("perceive"), f.get<double>("plan"), f.optional<double>("execute"),
+          f.optional<double>("settle")};
+}
+
+}  // namespace
+
+Flatness flatness_from_json(const json& value, const std::string& where) {
+  const Fields f(value, where);
+  Flatness flatness;
+  flatness.global = flatness_value(f.at("global"), where + ".global");
+  if (f.has("local")) flatness.local = flatness_value(f.at("local"), where + ".local");
+  flatness.coverage = flatness_value(f.at("coverage"), where + ".coverage");
+  return flatness;
+}
+
+json record_json(const EpisodeRecord& r) {
+  json wall = {{"render", r.wall_s.render}, {"perceive", r.wall_s.perceive}, {"plan", r.wall_s.plan}};
+  if (r.wall_s.execute) wall["execute"] = *r.wall_s.execute;
+  if (r.wall_s.settle) wall["settle"] = *r.wall_s.settle;
+  json out = {{"iteration", r.iteration},
+              {"flatness", flatness_json(r.flatness)},
+              {"coverage_mesh", r.coverage_mesh},
+              {"state", state_report_json(r.state)},
+              {"wrinkles", r.wrinkles},
+              {"action", r.action ? action_json(*r.action) : json()},
+              {"sim_time_s", r.sim_time_s},
+              {"wall_s", wall}};
+  if (r.drag_distance_m) out["drag_distance_m"] = *r.drag_distance_m;
+  if (r.settled) out["settled"] = *r.settled;
+  if (r.error) out["error"] = *r.error;
+  return out;
+}
+
+EpisodeRecord record_from_json(const json& value, const std::string& where) {
+  const Fields f(value, where);
+  EpisodeRecord r;
+  r.iteration = f.get<int>("iteration");
+  r.flatness = flatness_from_json(f.at("flatness"), where + ": flatness");
+  r.coverage_mesh = f.get<double>("coverage_mesh");
+  r.state = state_from_json(f.at("state"), where + ": state");
+  r.wrinkles = f.get<int>("wrinkles");
+  if (f.has("action")) r.action = action_from_json(f.at("action"), where + ": action");
+  r.drag_distance_m = f.optional<double>("drag_distance_m");
+  r.settled = f.optional<bool>("settled");
+  r.error = f.optional<std::string>("error");
+  r.sim_time_s = f.get<double>("sim_time_s");
+  r.wall_s = times_from_json(f.at("wall_s"), where + ": wall_s");
+  return r;
+}
+
+void write_episode_log(const std::filesystem::path& path, const std::vector<EpisodeRecord>& log) {
+  std::string text;
+  for (const auto& record : log) text += record_json(record).dump() + "\n";
+  write_file_atomically(path, text);
+}
+
+std::vector<EpisodeRecord> read_episode_log(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path.string() + ": missing episode log");
+  std::vector<EpisodeRecord> log;
+  int line_number = 0;
+  for (std::string line; std::getline(in, line);) {
+    const std::string where = path.string() + ":" + std::to_string(++line_number);
+    json value;
+    try {
+      value = json::parse(line);
+    } catch (const json::parse_error& e) {
+      throw InputError(where + ": not a JSON record (" + e.what() + ")");
+    }
+    log.push_back(record_from_json(value, where));
+  }
+  return log;
+}
+
+}  // namespace clothloop::app
