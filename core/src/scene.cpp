@@ -329,13 +329,6 @@ std::optional<Choice> choice_named(std::string_view name) {
 }
 
 template <typename Choice>
-std::vector<Choice> all_choices() {
-  std::vector<Choice> values;
-  for (const auto& entry : NameTable<Choice>::entries) values.push_back(entry.first);
-  return values;
-}
-
-template <typename Choice>
 std::string choice_names() {
   const auto& entries = NameTable<Choice>::entries;
   const size_t n = std::size(entries);
@@ -352,7 +345,6 @@ Choice parse_choice(std::string_view name, const std::string& where) {
 
 #define CLOTHLOOP_CHOICE(Choice)                                                 \
   template std::optional<Choice> choice_named<Choice>(std::string_view);         \
-  template std::vector<Choice> all_choices<Choice>();                            \
   template std::string choice_names<Choice>();                                   \
   template Choice parse_choice<Choice>(std::string_view, const std::string&);
 CLOTHLOOP_CHOICE(SensorNoise)

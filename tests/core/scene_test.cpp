@@ -84,6 +84,30 @@ TEST(Scene, OutOfRangeValuesAreRejected) {
   EXPECT_EQ(parse_scene("camera: {depth_source: points}", "s.yaml").camera.depth_source, DepthSource::points);
 }
 
+TEST(SceneChoices, OneNameTablePerChoiceForYamlAndCommandLine) {
+  // Every name reads back as its value, and the YAML reads the same names.
+  for (const char* name : {"geometry", "clustering", "random", "corner"}) {
+    const auto method = choice_named<PlannerMethod>(name);
+    ASSERT_TRUE(method) << name;
+    EXPECT_EQ(name_of(*method), name);
+    EXPECT_EQ(parse_scene(std::string("planner: {method: ") + name + "}", "s.yaml").planner.method, *method);
+  }
+  EXPECT_EQ(parse_scene("planner: {mode: force}", "s.yaml").planner.mode, PullMode::force);
+  EXPECT_EQ(parse_scene("camera: {noise: kinect}", "s.yaml").camera.noise, SensorNoise::kinect);
+  EXPECT_FALSE(choice_named<PullMode>("Drag"));  // names are exact
+  EXPECT_EQ(choice_names<PlannerMethod>(), "geometry, clustering, random or corner");
+  // A wrong name: the key, its line and the names allowed (YAML), or where it came from (CLI).
+  const std::string e = error_of("planner:\n  method: magic\n");
+  EXPECT_NE(e.find("scene.yaml:2"), std::string::npos) << e;
+  EXPECT_NE(e.find("'method' must be geometry, clustering, random or corner"), std::string::npos) << e;
+  try {
+    parse_choice<SensorNoise>("kinnect", "--noise");
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()), "--noise: must be none or kinect, not 'kinnect'");
+  }
+}
+
 }  // namespace
 }  // namespace clothloop
 

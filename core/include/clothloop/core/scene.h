@@ -9,7 +9,6 @@
 #include <optional>
 #include <string>
 #include <string_view>
-#include <vector>
 
 #include "clothloop/core/fabric.h"
 
@@ -49,10 +48,6 @@ std::string_view name_of(PullMode value);
 /// The choice called `name`; nothing if no value has that name. Defined for the enums above.
 template <typename Choice>
 std::optional<Choice> choice_named(std::string_view name);
-
-/// Every value of a choice in declaration order (e.g. the planner methods).
-template <typename Choice>
-std::vector<Choice> all_choices();
 
 /// The names for messages: "geometry, clustering, random or corner".
 template <typename Choice>
@@ -138,8 +133,9 @@ struct PlannerParams {
   PullMode mode = PullMode::drag;              ///< how a pull is executed
   double force_min = 0.5;                      ///< N
   double force_max = 3.0;                      ///< N
-  /// Wrinkle score (mm of height × px of length) that earns force_max; lower scores scale
-  /// linearly from force_min (paper §3.4: the magnitude grows with the score).
+  /// Wrinkle strength (ridge height mm × length px, one unit for both methods:
+  /// wrinkle_strength_mm_px, perception/perceive.h) that earns force_max; lower strengths scale
+  /// linearly from force_min (paper §3.4: the magnitude grows with the wrinkle).
   double score_for_max = 2000.0;
   double pull_min = 0.02;                      ///< m: drag distance at force_min
   double pull_max = 0.12;                      ///< m: drag distance at force_max
