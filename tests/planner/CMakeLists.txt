@@ -1,4 +1,8 @@
 clothloop_test(planner_tests
-  SOURCES planner_test.cpp pull_strength_test.cpp
+  SOURCES planner_test.cpp
   LIBS clothloop_planner
   LABELS sanitize)
+# Both perception analyses of five rendered ridges (about 5 s): not in the sanitizer subset.
+clothloop_test(pull_strength_tests
+  SOURCES pull_strength_test.cpp
+  LIBS clothloop_planner)
