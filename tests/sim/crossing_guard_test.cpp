@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <vector>
 
 #include "clothloop/core/cloth_mesh.h"
@@ -37,7 +38,7 @@ TEST(ContinuousCollision, TriangleSweepingOverAStillPointIsACrossingToo) {
                                       {V(1, 0, -0.2), V(1, 0, 0.2)}, {V(0, 1, -0.2), V(0, 1, 0.2)}, 1e-6);
   ASSERT_TRUE(hit.has_value());
   EXPECT_NEAR(hit->time, 0.5, 1e-9);
-  EXPECT_NEAR(hit->normal.z(), -1.0, 1e-12);  // the point was below the face
+  EXPECT_NEAR(hit->normal.z(), 1.0, 1e-12);  // the face started below the point
 }
 
 TEST(ContinuousCollision, PointPassingBesideTheTriangleOrStayingInItsPlaneIsNot) {
@@ -89,6 +90,21 @@ struct TwoSheets {
   std::vector<char> on_table = std::vector<char>(7, 0);
 };
 
+/// Height of the (deformed) sheet, faces 0 and 1, under the point p.
+double sheet_height_at(const TwoSheets& s, const std::vector<V>& x, const V& p) {
+  for (int f = 0; f < 2; ++f) {
+    const auto& face = s.faces[size_t(f)];
+    const Eigen::Vector2d a = x[size_t(face[0])].head<2>(), b = x[size_t(face[1])].head<2>(),
+                          c = x[size_t(face[2])].head<2>(), q = p.head<2>();
+    Eigen::Matrix2d m;
+    m << b - a, c - a;
+    const Eigen::Vector2d uv = m.inverse() * (q - a);
+    if (uv.minCoeff() < 0 || uv.sum() > 1) continue;
+    return (1 - uv.sum()) * x[size_t(face[0])].z() + uv[0] * x[size_t(face[1])].z() + uv[1] * x[size_t(face[2])].z();
+  }
+  return -1;
+}
+
 bool intersect(const std::vector<std::array<int, 3>>& faces, const std::vector<V>& x) {
   ClothMesh mesh;
   mesh.faces = faces;
@@ -106,10 +122,15 @@ TEST(CrossingGuard, TriangleFallingThroughASheetInOneStepIsStoppedOnItsSide) {
   CrossingGuard guard(s.faces, 0.01, 1e-4, 5e-4);
   std::vector<char> touched(7, 0);
   guard.apply(x, s.x_start, s.inverse_mass, {s.on_table, V::UnitZ()}, touched);
-  for (int k = 4; k < 7; ++k) EXPECT_GT(x[size_t(k)].z(), 0.0) << "node " << k << " went through";
   EXPECT_GT(guard.stats().impacts, 0);
-  // Pushed apart inelastically: the falling triangle and the sheet share the momentum.
-  for (int k = 0; k < 4; ++k) EXPECT_LT(x[size_t(k)].z(), 0.0);
+  // Pushed apart inelastically: the sheet is carried down with the falling triangle, which
+  // stays above it.
+  for (int k = 4; k < 7; ++k) {
+    const double below = sheet_height_at(s, x, x[size_t(k)]);
+    EXPECT_GT(x[size_t(k)].z(), below) << "node " << k << " went through";
+    EXPECT_LT(below, 0.0);
+  }
+  EXPECT_FALSE(intersect(s.faces, x));
   EXPECT_TRUE(touched[4] && touched[0]);
 }
 
