@@ -13,6 +13,7 @@ add_custom_command(
 # Everything but main() is a library, so tests can call the episode and benchmark code.
 add_library(clothloop_app STATIC
   bench_command.cpp
+  bench_statistics.cpp
   benchmark_tables.cpp
   calibration_io.cpp
   common_options.cpp
@@ -26,7 +27,11 @@ add_library(clothloop_app STATIC
   render_command.cpp
   report.cpp
   scene_perception.cpp
+  shards.cpp
   sim_commands.cpp
+  slurm.cpp
+  statistics.cpp
+  suite_command.cpp
   ${generated}/default_calibration_json.h)
 target_include_directories(clothloop_app PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${generated})
 target_link_libraries(clothloop_app PUBLIC

@@ -14,6 +14,8 @@
 #include "app/common_options.h"
 #include "app/plots.h"
 #include "app/process_pool.h"
+#include "app/shards.h"
+#include "app/slurm.h"
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
 
@@ -21,11 +23,6 @@ namespace clothloop::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Episode {
-  std::string method, experiment;  // experiment = state file stem (exp1 …)
-  fs::path state, out;
-};
 
 std::vector<std::string> split(const std::string& text, char separator) {
   std::vector<std::string> parts;
@@ -43,7 +40,7 @@ std::vector<std::string> split(const std::string& text, char separator) {
 }
 
 /// The `clothloop flatten` process of one episode (run_process_pool: one process each).
-ProcessJob episode_job(const Episode& e, const fs::path& scene, const fs::path& calibration, const std::string& backend) {
+ProcessJob episode_job(const BenchEpisode& e, const fs::path& scene, const fs::path& calibration, const std::string& backend) {
   std::vector<std::string> args{"--quiet", "flatten", "--scene", scene.string(), "--state", e.state.string(),
                                 "--method", e.method, "--out", e.out.string()};
   if (!calibration.empty()) args.insert(args.end(), {"--calibration", calibration.string()});
@@ -77,9 +74,24 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--suite", *suite, "Folder with scene.yaml, its calibration and the exp*.ply states")->capture_default_str();
   cmd->add_option("--methods", *methods, "Comma-separated methods")->capture_default_str();
   cmd->add_option("--jobs", *jobs, "Episodes in parallel (default: one per core)")->check(CLI::Range(1, 64));
-  cmd->add_option("--out", *out, "Output folder")->required();
+  cmd->add_option("--out", *out, "Output folder (required unless --report)");
+  // Sharding and Slurm (docs/benchmark.md "Sharding and Slurm").
+  auto shard = std::make_shared<std::string>();
+  auto report = std::make_shared<std::string>();
+  auto slurm = std::make_shared<SlurmOptions>();
+  cmd->add_option("--shard", *shard, "Run only share K of N of the episodes (K/N) into --out; no tables");
+  cmd->add_option("--report", *report, "Write the tables of whatever has finished in this bench folder and exit");
+  add_slurm_options(cmd, *slurm);
   cmd->callback([=, &global] {
     configure_logging(global);
+    if (!report->empty()) {
+      const std::size_t missing = write_bench_report(*report);
+      if (missing > 0) throw std::runtime_error(std::to_string(missing) + " episodes not finished (report.md lists them)");
+      spdlog::info("bench: report of every episode in {}", *report);
+      return;
+    }
+    if (out->empty()) throw InputError("bench: --out is required (or --report DIR)");
+    const Shard share = shard->empty() ? Shard{} : parse_shard(*shard);
     const fs::path suite_dir = *suite, out_dir = *out;
     const fs::path scene = suite_dir / "scene.yaml";
     if (!fs::exists(scene)) throw InputError(scene.string() + ": benchmark scene not found");
@@ -94,21 +106,24 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
         write_calibration(calibration, calibrate(load_scene_option(scene.string(), *backend), *calibration_drops));
       }
     }
-    const std::vector<fs::path> states = suite_states(suite_dir);
     const auto method_list = split(*methods, ',');
     if (method_list.empty()) throw InputError("--methods: no method given");
     for (const auto& m : method_list)
       if (m != "geometry" && m != "clustering" && m != "random" && m != "corner")
         throw InputError("--methods: unknown method '" + m + "'");
 
+    const BenchRun run{fs::weakly_canonical(fs::absolute(suite_dir)), fs::weakly_canonical(fs::absolute(calibration)),
+                       method_list, *backend};
+    record_bench_run(out_dir, run);
+    if (slurm->use) return submit_slurm(out_dir, run, *slurm, global.quiet);
+
     // Finished episodes (summary.json, written last and atomically) are kept and skipped.
-    std::vector<Episode> pending;
-    std::vector<Episode> all;
-    for (const auto& m : method_list)
-      for (const auto& s : states) {
-        Episode e{m, s.stem().string(), s, out_dir / "episodes" / m / s.stem().string()};
-        all.push_back(e);
-        if (!fs::exists(e.out / "summary.json")) pending.push_back(e);
+    std::vector<BenchEpisode> pending, all;
+    const auto episodes = bench_episodes(run, out_dir);
+    for (std::size_t k = 0; k < episodes.size(); ++k)
+      if (in_shard(k, share)) {
+        all.push_back(episodes[k]);
+        if (!finished(episodes[k])) pending.push_back(episodes[k]);
       }
     const size_t total = all.size();
     size_t done = total - pending.size();
@@ -116,7 +131,7 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
     const bool terminal = isatty(STDERR_FILENO) && !global.quiet;
     const auto start = std::chrono::steady_clock::now();
     std::vector<ProcessJob> episode_jobs;
-    for (const Episode& e : pending) {
+    for (const BenchEpisode& e : pending) {
       fs::remove_all(e.out);  // an unfinished earlier attempt starts again from scratch
       episode_jobs.push_back(episode_job(e, scene, calibration, *backend));
     }
@@ -126,9 +141,12 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (failures > 0) throw std::runtime_error(std::to_string(failures) + " episodes failed; rerun to retry them");
 
-    std::vector<BenchmarkEpisode> results;
-    for (const auto& e : all) results.push_back(read_benchmark_episode(e.method, e.experiment, e.out));
-    write_benchmark_outputs(out_dir, results, method_list, wall);
+    if (share.count > 1) {
+      spdlog::info("bench: shard {}/{} finished in {:.0f} s; tables: clothloop bench --report {}", share.index,
+                   share.count, wall, out_dir.string());
+      return;
+    }
+    write_bench_report(out_dir, wall);
     spdlog::info("bench: finished in {:.0f} s; tables and plots in {}", wall, out_dir.string());
   });
 }

@@ -14,6 +14,7 @@ struct GlobalOptions {
 void add_sim_commands(CLI::App& app, const GlobalOptions& global);  // crumple, simulate, inspect
 void add_flatten_commands(CLI::App& app, const GlobalOptions& global);  // flatten, run, calibrate
 void add_bench_command(CLI::App& app, const GlobalOptions& global);     // bench
+void add_suite_command(CLI::App& app, const GlobalOptions& global);     // suite make
 void add_compare_command(CLI::App& app, const GlobalOptions& global);   // compare
 void add_render_command(CLI::App& app, const GlobalOptions& global);  // render
 void add_perceive_command(CLI::App& app, const GlobalOptions& global);  // perceive

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   app::add_sim_commands(app, global);
   app::add_flatten_commands(app, global);
   app::add_bench_command(app, global);
+  app::add_suite_command(app, global);
   app::add_compare_command(app, global);
   app::add_render_command(app, global);
   app::add_perceive_command(app, global);

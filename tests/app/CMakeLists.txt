@@ -5,3 +5,18 @@ clothloop_test(app_tests
 clothloop_test(app_input_tests
   SOURCES hostile_input_app_test.cpp
   LABELS sanitize)
+# The benchmark's statistics (Kaplan–Meier, bootstrap, sign test): pure computation, fast.
+clothloop_test(statistics_tests
+  SOURCES statistics_test.cpp
+  LIBS clothloop_app
+  LABELS sanitize)
+# Suites of any size, shards, the Slurm script (runs the program on tiny scenes; seconds each).
+clothloop_test(suite_tests
+  SOURCES suite_test.cpp
+  LIBS nlohmann_json::nlohmann_json)
+# `bench --slurm` on a real single-node Slurm cluster (scripts/local_slurm.sh); skipped with a
+# message where Slurm is not installed. Label slurm: not part of CI (docs/benchmark.md).
+clothloop_test(slurm_tests
+  SOURCES slurm_test.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS slurm)

@@ -1,0 +1,142 @@
+#include "app/shards.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <charconv>
+#include <nlohmann/json.hpp>
+
+#include "app/bench_statistics.h"
+#include "app/benchmark_tables.h"
+#include "app/common_options.h"
+#include "clothloop/core/errors.h"
+#include "clothloop/core/files.h"
+
+namespace clothloop::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// The one place the bench's reports read an episode's results (its log), so a change of the
+/// episode record touches only this function.
+BenchmarkEpisode load_finished_episode(const BenchEpisode& e) {
+  return read_benchmark_episode(e.method, e.experiment, e.out);
+}
+
+nlohmann::json run_json(const BenchRun& run) {
+  return {{"suite", run.suite.string()},
+          {"calibration", run.calibration.string()},
+          {"methods", run.methods},
+          {"backend", run.backend}};
+}
+
+}  // namespace
+
+Shard parse_shard(const std::string& text, const std::string& option) {
+  Shard s;
+  const auto slash = text.find('/');
+  auto whole = [](std::string_view part, int& value) {
+    const auto [end, error] = std::from_chars(part.data(), part.data() + part.size(), value);
+    return error == std::errc() && end == part.data() + part.size();
+  };
+  if (slash == std::string::npos || !whole(std::string_view(text).substr(0, slash), s.index) ||
+      !whole(std::string_view(text).substr(slash + 1), s.count) || s.count < 1 || s.count > 100000 || s.index < 1 ||
+      s.index > s.count)
+    throw InputError(option + ": expected K/N with 1 ≤ K ≤ N ≤ 100000, not '" + text + "'");
+  return s;
+}
+
+void record_bench_run(const fs::path& out_dir, const BenchRun& run) {
+  const fs::path path = out_dir / "bench.json";
+  const nlohmann::json wanted = run_json(run);
+  if (fs::exists(path)) {
+    if (read_bench_run(out_dir).suite.empty() || run_json(read_bench_run(out_dir)) != wanted)
+      throw InputError(path.string() + ": this output folder holds a different bench run (suite, calibration, "
+                       "methods or backend differ); use another --out");
+    return;
+  }
+  // Shards starting together all write the same bytes: the last rename wins, harmlessly.
+  write_file_atomically(path, wanted.dump(2) + "\n");
+}
+
+BenchRun read_bench_run(const fs::path& out_dir) {
+  const fs::path path = out_dir / "bench.json";
+  if (!fs::exists(path)) throw InputError(path.string() + ": not found (not a bench output folder?)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path.string() + ": not valid JSON: " + e.what());
+  }
+  BenchRun run;
+  auto field = [&](const char* name) -> const nlohmann::json& {
+    if (!j.is_object() || !j.contains(name)) throw InputError(path.string() + ": missing field '" + name + "'");
+    return j[name];
+  };
+  try {
+    run.suite = field("suite").get<std::string>();
+    run.calibration = field("calibration").get<std::string>();
+    run.methods = field("methods").get<std::vector<std::string>>();
+    run.backend = field("backend").get<std::string>();
+  } catch (const nlohmann::json::type_error& e) {
+    throw InputError(path.string() + ": a field has the wrong type: " + e.what());
+  }
+  if (run.methods.empty()) throw InputError(path.string() + ": field 'methods' is empty");
+  return run;
+}
+
+std::vector<BenchEpisode> bench_episodes(const BenchRun& run, const fs::path& out_dir) {
+  std::vector<BenchEpisode> all;
+  const auto states = suite_states(run.suite);
+  for (const auto& m : run.methods)
+    for (const auto& s : states) all.push_back({m, s.stem().string(), s, out_dir / "episodes" / m / s.stem().string()});
+  return all;
+}
+
+bool in_shard(std::size_t position, const Shard& shard) {
+  return position % std::size_t(shard.count) == std::size_t(shard.index - 1);
+}
+
+bool finished(const BenchEpisode& episode) { return fs::exists(episode.out / "summary.json"); }
+
+std::size_t write_bench_report(const fs::path& out_dir, std::optional<double> wall_s) {
+  const BenchRun run = read_bench_run(out_dir);
+  const auto all = bench_episodes(run, out_dir);
+  // An experiment enters the tables once every method has finished it (the comparison is paired).
+  std::vector<std::string> missing, incomplete;
+  for (const auto& e : all)
+    if (!finished(e)) {
+      missing.push_back(e.method + "/" + e.experiment);
+      if (std::find(incomplete.begin(), incomplete.end(), e.experiment) == incomplete.end())
+        incomplete.push_back(e.experiment);
+    }
+  std::vector<BenchmarkEpisode> results;
+  double episode_seconds = 0;
+  for (const auto& e : all)
+    if (std::find(incomplete.begin(), incomplete.end(), e.experiment) == incomplete.end()) {
+      results.push_back(load_finished_episode(e));
+      for (double s : results.back().wall_per_iteration_s) episode_seconds += s;
+    }
+  std::string note;
+  if (results.empty()) {
+    spdlog::warn("bench report: no experiment is finished by every method yet ({} episodes missing)", missing.size());
+    write_file_atomically(out_dir / "report.md", "# Benchmark\n\nNo experiment is finished by every method yet.\n");
+  } else {
+    write_benchmark_outputs(out_dir, results, run.methods, wall_s ? *wall_s : episode_seconds);
+    write_benchmark_statistics(out_dir, benchmark_statistics(results, run.methods));
+    if (!wall_s) note += "\nWall time above: the sum of the episodes' own times (the run was sharded).\n";
+  }
+  if (!missing.empty()) {
+    note += fmt::format("\n## Missing\n\n{} of {} episodes have not finished; experiments {} are left out of every "
+                       "table: {}\n",
+                       missing.size(), all.size(), fmt::join(incomplete, ", "), fmt::join(missing, ", "));
+    spdlog::warn("bench report: {} of {} episodes missing ({}); tables over the {} complete experiments",
+                 missing.size(), all.size(), fmt::join(missing, ", "), results.size() / run.methods.size());
+  }
+  write_file_atomically(out_dir / "report.md", read_file(out_dir / "report.md") + note);
+  return missing.size();
+}
+
+}  // namespace clothloop::app

@@ -1,0 +1,134 @@
+// Suites of any size and sharded benchmarks: `suite make` is deterministic and resumable, any
+// shard split gives the tables of one run, a killed shard resumes, and the Slurm script is what
+// the options ask for. Tiny scenes (16 × 16 nodes, 2 iterations) keep each test to seconds.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "support/run_command.h"
+#include "support/temp_dir.h"
+
+namespace clothloop {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::read_bytes;
+using testing::run_clothloop;
+using testing::write_text;
+
+const char* kTinyScene =
+    "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0}\nplanner: {max_iterations: 2}\n";
+
+std::string make_suite(const fs::path& dir, const fs::path& out, int configs, const std::string& extra = "") {
+  return "suite make --configs " + std::to_string(configs) + " --drops 1-2 --seed 5 --calibration-drops 2 --scene " +
+         (dir / "tiny.yaml").string() + " --out " + out.string() + " " + extra;
+}
+
+const char* kTables[] = {"table1_rni.csv", "table2_stability.csv", "highest_flatness.csv", "statistics.csv",
+                         "paired.csv"};
+
+TEST(SuiteMake, IsDeterministicAndResumable) {
+  const auto dir = testing::scratch_dir();
+  write_text(dir / "tiny.yaml", kTinyScene);
+  const auto a = run_clothloop(make_suite(dir, dir / "a", 3, "--jobs 2"));
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  // Another process count, and a suite of 2 extended to 3: the same files.
+  ASSERT_EQ(run_clothloop(make_suite(dir, dir / "b", 2, "--jobs 1")).exit_code, 0);
+  ASSERT_EQ(run_clothloop(make_suite(dir, dir / "b", 3, "--jobs 1")).exit_code, 0);
+  for (const char* f : {"exp1.ply", "exp2.ply", "exp3.ply", "manifest.json", "scene.yaml", "scene.calibration.json"})
+    EXPECT_EQ(read_bytes(dir / "a" / f), read_bytes(dir / "b" / f)) << f;
+  EXPECT_EQ(read_bytes(dir / "a" / "scene.yaml"), kTinyScene);
+
+  // The manifest records each state's drops (within 1-2) and distinct seeds.
+  const auto manifest = nlohmann::json::parse(read_bytes(dir / "a" / "manifest.json"));
+  ASSERT_EQ(manifest["states"].size(), 3u);
+  for (const auto& s : manifest["states"]) EXPECT_TRUE(s["drops"] == 1 || s["drops"] == 2) << s;
+  EXPECT_NE(manifest["states"][0]["seed"], manifest["states"][1]["seed"]);
+
+  // Resumed: a lost state is made again, identical; the others are not touched.
+  const std::string exp2 = read_bytes(dir / "a" / "exp2.ply");
+  fs::remove(dir / "a" / "exp2.ply");
+  const auto kept = fs::last_write_time(dir / "a" / "exp1.ply");
+  const auto resumed = run_clothloop(make_suite(dir, dir / "a", 3));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("1 to make"), std::string::npos) << resumed.output;
+  EXPECT_EQ(read_bytes(dir / "a" / "exp2.ply"), exp2);
+  EXPECT_EQ(fs::last_write_time(dir / "a" / "exp1.ply"), kept);
+
+  // Another seed into the same folder is a different suite: refused, naming the field.
+  const auto other = run_clothloop("suite make --configs 3 --drops 1-2 --seed 6 --calibration-drops 2 --scene " +
+                                   (dir / "tiny.yaml").string() + " --out " + (dir / "a").string());
+  EXPECT_EQ(other.exit_code, 2) << other.output;
+  EXPECT_NE(other.output.find("'seed'"), std::string::npos) << other.output;
+  EXPECT_EQ(run_clothloop(make_suite(dir, dir / "c", 2, "--drops 4-2")).exit_code, 2);
+}
+
+TEST(BenchShards, AnySplitGivesTheTablesOfOneRunAndAKilledShardResumes) {
+  const auto dir = testing::scratch_dir();
+  write_text(dir / "tiny.yaml", kTinyScene);
+  ASSERT_EQ(run_clothloop(make_suite(dir, dir / "suite", 3)).exit_code, 0);
+  const std::string bench = "bench --suite " + (dir / "suite").string() + " --methods geometry,corner --jobs 2 ";
+  const auto whole = run_clothloop(bench + "--out " + (dir / "whole").string());
+  ASSERT_EQ(whole.exit_code, 0) << whole.output;
+
+  for (int n : {2, 3}) {
+    const auto out = dir / ("split" + std::to_string(n));
+    for (int k = 1; k <= n; ++k) {
+      const auto shard = run_clothloop(bench + "--out " + out.string() + " --shard " + std::to_string(k) + "/" +
+                                       std::to_string(n));
+      ASSERT_EQ(shard.exit_code, 0) << shard.output;
+      EXPECT_FALSE(fs::exists(out / "table1_rni.csv")) << "a shard writes no tables";
+      if (k == 1 && n == 2) {
+        // Before the other shard: the report names what is missing, and fails.
+        const auto partial = run_clothloop("bench --report " + out.string());
+        EXPECT_EQ(partial.exit_code, 1) << partial.output;
+        EXPECT_NE(read_bytes(out / "report.md").find("have not finished"), std::string::npos);
+      }
+    }
+    const auto report = run_clothloop("bench --report " + out.string());
+    ASSERT_EQ(report.exit_code, 0) << report.output;
+    for (const char* table : kTables)
+      EXPECT_EQ(read_bytes(dir / "whole" / table), read_bytes(out / table)) << n << " shards: " << table;
+  }
+
+  // Shard 1/2 killed half-way: one episode has no summary. The rerun does only that one.
+  const auto out = dir / "split2";
+  const auto lost = out / "episodes" / "geometry" / "exp1";  // position 0: shard 1 of 2
+  const auto done = out / "episodes" / "geometry" / "exp3";  // position 2: shard 1 of 2
+  fs::remove(lost / "summary.json");
+  const auto kept = fs::last_write_time(done / "summary.json");
+  const auto rerun = run_clothloop(bench + "--out " + out.string() + " --shard 1/2");
+  ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
+  EXPECT_NE(rerun.output.find("3 episodes, 2 already finished"), std::string::npos) << rerun.output;
+  EXPECT_EQ(fs::last_write_time(done / "summary.json"), kept);
+  ASSERT_EQ(run_clothloop("bench --report " + out.string()).exit_code, 0);
+  for (const char* table : kTables) EXPECT_EQ(read_bytes(dir / "whole" / table), read_bytes(out / table)) << table;
+
+  // One output folder, one run: other methods into it are refused.
+  const auto mixed = run_clothloop("bench --suite " + (dir / "suite").string() + " --methods geometry --out " +
+                                   out.string() + " --shard 1/2");
+  EXPECT_EQ(mixed.exit_code, 2) << mixed.output;
+  EXPECT_EQ(run_clothloop(bench + "--out " + out.string() + " --shard 3/2").exit_code, 2);
+  EXPECT_EQ(run_clothloop(bench + "--out " + out.string() + " --shard 1/").exit_code, 2);
+}
+
+TEST(BenchSlurm, DryRunPrintsTheJobArrayScript) {
+  const auto dir = testing::scratch_dir();
+  write_text(dir / "tiny.yaml", kTinyScene);
+  ASSERT_EQ(run_clothloop(make_suite(dir, dir / "suite", 2)).exit_code, 0);
+  const auto r = run_clothloop("bench --suite " + (dir / "suite").string() + " --methods geometry,corner --out " +
+                               (dir / "out").string() +
+                               " --slurm --dry-run --shards 3 --cpus-per-task 2 --sbatch-args '--partition=p --account=a'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* line : {"#SBATCH --array=1-3\n", "#SBATCH --cpus-per-task=2\n", "#SBATCH --requeue\n",
+                           "--shard \"${SLURM_ARRAY_TASK_ID}/3\"", "--jobs \"${SLURM_CPUS_PER_TASK:-2}\"",
+                           "'sbatch' '--parsable' '--partition=p' '--account=a'"})
+    EXPECT_NE(r.output.find(line), std::string::npos) << line << "\n" << r.output;
+  // The estimate: 4 episodes over 3 tasks = 2 per task, one round of 2 cpus, 2 iterations × 5 s
+  // each before anything ran: ceil(2 · 10 / 60) + 10 = 11 minutes.
+  EXPECT_NE(r.output.find("#SBATCH --time=00:11:00\n"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out" / "slurm" / "bench.sbatch")) << "a dry run writes no script";
+}
+
+}  // namespace
+}  // namespace clothloop
