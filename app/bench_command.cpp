@@ -112,8 +112,7 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
       if (m != "geometry" && m != "clustering" && m != "random" && m != "corner")
         throw InputError("--methods: unknown method '" + m + "'");
 
-    const BenchRun run{fs::weakly_canonical(fs::absolute(suite_dir)), fs::weakly_canonical(fs::absolute(calibration)),
-                       method_list, *backend};
+    const BenchRun run = describe_bench_run(suite_dir, calibration, method_list, *backend);
     record_bench_run(out_dir, run);
     if (slurm->use) return submit_slurm(out_dir, run, *slurm, global.quiet);
 

@@ -29,7 +29,8 @@ nlohmann::json run_json(const BenchRun& run) {
   return {{"suite", run.suite.string()},
           {"calibration", run.calibration.string()},
           {"methods", run.methods},
-          {"backend", run.backend}};
+          {"backend", run.backend},
+          {"experiments", run.experiments}};
 }
 
 }  // namespace
@@ -53,8 +54,8 @@ void record_bench_run(const fs::path& out_dir, const BenchRun& run) {
   const nlohmann::json wanted = run_json(run);
   if (fs::exists(path)) {
     if (read_bench_run(out_dir).suite.empty() || run_json(read_bench_run(out_dir)) != wanted)
-      throw InputError(path.string() + ": this output folder holds a different bench run (suite, calibration, "
-                       "methods or backend differ); use another --out");
+      throw InputError(path.string() + ": this output folder holds a different bench run (suite, its states, "
+                       "calibration, methods or backend differ); use another --out");
     return;
   }
   // Shards starting together all write the same bytes: the last rename wins, harmlessly.
@@ -80,18 +81,27 @@ BenchRun read_bench_run(const fs::path& out_dir) {
     run.calibration = field("calibration").get<std::string>();
     run.methods = field("methods").get<std::vector<std::string>>();
     run.backend = field("backend").get<std::string>();
+    run.experiments = field("experiments").get<std::vector<std::string>>();
   } catch (const nlohmann::json::type_error& e) {
     throw InputError(path.string() + ": a field has the wrong type: " + e.what());
   }
   if (run.methods.empty()) throw InputError(path.string() + ": field 'methods' is empty");
+  if (run.experiments.empty()) throw InputError(path.string() + ": field 'experiments' is empty");
+  return run;
+}
+
+BenchRun describe_bench_run(const fs::path& suite, const fs::path& calibration, const std::vector<std::string>& methods,
+                            const std::string& backend) {
+  BenchRun run{fs::weakly_canonical(fs::absolute(suite)), fs::weakly_canonical(fs::absolute(calibration)), methods,
+               backend, {}};
+  for (const auto& s : suite_states(suite)) run.experiments.push_back(s.stem().string());
   return run;
 }
 
 std::vector<BenchEpisode> bench_episodes(const BenchRun& run, const fs::path& out_dir) {
   std::vector<BenchEpisode> all;
-  const auto states = suite_states(run.suite);
   for (const auto& m : run.methods)
-    for (const auto& s : states) all.push_back({m, s.stem().string(), s, out_dir / "episodes" / m / s.stem().string()});
+    for (const auto& x : run.experiments) all.push_back({m, x, run.suite / (x + ".ply"), out_dir / "episodes" / m / x});
   return all;
 }
 

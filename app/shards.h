@@ -28,6 +28,9 @@ struct BenchRun {
   std::filesystem::path calibration;  ///< the calibration every episode normalises with
   std::vector<std::string> methods;
   std::string backend;                ///< empty: the scene's
+  /// The suite's states (file stems, suite order) when the run was first described: shards
+  /// started while a suite is still growing still agree on the episode list.
+  std::vector<std::string> experiments;
 };
 
 /// One episode of a run: a method on one initial state, written to `out`.
@@ -36,6 +39,9 @@ struct BenchEpisode {
   std::filesystem::path state, out;
 };
 
+/// The run of `suite` with its current states (InputError for a suite without states).
+BenchRun describe_bench_run(const std::filesystem::path& suite, const std::filesystem::path& calibration,
+                            const std::vector<std::string>& methods, const std::string& backend);
 /// Writes <out>/bench.json, or checks that the one there describes the same run (InputError
 /// otherwise: one output folder holds one run).
 void record_bench_run(const std::filesystem::path& out_dir, const BenchRun& run);

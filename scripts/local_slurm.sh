@@ -35,6 +35,8 @@ done
 cpus=${3:-$(nproc)}
 mkdir -p "$dir"/{munge,state,spool}
 dir=$(cd "$dir" && pwd)
+# Unix socket paths (munge's, slurmd's job step sockets in its spool) are limited to 108 bytes.
+[ ${#dir} -le 60 ] || { echo "local_slurm.sh: DIR must be at most 60 characters (unix sockets live in it): $dir" >&2; exit 2; }
 chmod 700 "$dir/munge"
 
 # A free TCP port pair: the first port p with p and p+1 both unused.

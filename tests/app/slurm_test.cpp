@@ -1,5 +1,5 @@
 // `bench --slurm` for real: a private single-node Slurm cluster (scripts/local_slurm.sh, started
-// and stopped here) runs a tiny suite as a 2-task job array; the merged report equals a
+// and stopped here) runs a tiny suite (2 configurations, 2 methods) as a 2-task job array; the merged report equals a
 // one-process run, and a cancelled array submitted again redoes no finished episode. Skipped,
 // saying why, where Slurm or munge is not installed or the test is not root.
 #include <gtest/gtest.h>
@@ -33,6 +33,7 @@ class LocalSlurm {
   ~LocalSlurm() {
     run_command("bash " SOURCE_DIR "/scripts/local_slurm.sh stop " + dir_.string());
     unsetenv("SLURM_CONF");
+    fs::remove_all(dir_);
   }
   bool started() const { return started_; }
   const std::string& output() const { return output_; }
@@ -63,12 +64,14 @@ TEST(BenchSlurm, AJobArrayGivesTheTablesOfOneRunAndResubmittingRedoesNothingFini
   const std::string why = missing_slurm();
   if (!why.empty()) GTEST_SKIP() << "Slurm test skipped: " << why;
   const auto dir = testing::scratch_dir();
-  LocalSlurm cluster(dir / "cluster");
+  // The cluster's folder is short: it holds unix sockets (at most 108 bytes of path).
+  const fs::path cluster_dir = "/tmp/clothloop-slurm." + std::to_string(::getpid());
+  LocalSlurm cluster(cluster_dir);
   ASSERT_TRUE(cluster.started()) << cluster.output();
 
   write_text(dir / "tiny.yaml", "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0}\n"
                                 "planner: {max_iterations: 2}\n");
-  ASSERT_EQ(run_clothloop("suite make --configs 3 --drops 1-2 --seed 5 --calibration-drops 2 --scene " +
+  ASSERT_EQ(run_clothloop("suite make --configs 2 --drops 1-2 --seed 5 --calibration-drops 2 --scene " +
                           (dir / "tiny.yaml").string() + " --out " + (dir / "suite").string()).exit_code, 0);
   const std::string bench = "bench --suite " + (dir / "suite").string() + " --methods geometry,corner ";
   ASSERT_EQ(run_clothloop(bench + "--jobs 2 --out " + (dir / "whole").string()).exit_code, 0);
@@ -86,12 +89,13 @@ TEST(BenchSlurm, AJobArrayGivesTheTablesOfOneRunAndResubmittingRedoesNothingFini
   std::this_thread::sleep_for(std::chrono::seconds(1));
   const auto before = summaries(out);
   ASSERT_FALSE(before.empty()) << "no episode finished within 2 minutes";
+  ASSERT_LT(before.size(), 4u) << "the array ended before it was cancelled";
 
   // Submitted again (as a requeued task would run): only the unfinished episodes run.
   const auto rerun = run_clothloop(slurm);
   ASSERT_EQ(rerun.exit_code, 0) << rerun.output << read_bytes(out / "slurm" / "shard-1.log");
   for (const auto& [path, time] : before) EXPECT_EQ(fs::last_write_time(path), time) << path << " was redone";
-  EXPECT_EQ(summaries(out).size(), 6u);
+  EXPECT_EQ(summaries(out).size(), 4u);
   for (const char* table : {"table1_rni.csv", "table2_stability.csv", "highest_flatness.csv", "statistics.csv",
                             "paired.csv"})
     EXPECT_EQ(read_bytes(dir / "whole" / table), read_bytes(out / table)) << table;

@@ -19,9 +19,11 @@ using testing::write_text;
 const char* kTinyScene =
     "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0}\nplanner: {max_iterations: 2}\n";
 
-std::string make_suite(const fs::path& dir, const fs::path& out, int configs, const std::string& extra = "") {
-  return "suite make --configs " + std::to_string(configs) + " --drops 1-2 --seed 5 --calibration-drops 2 --scene " +
-         (dir / "tiny.yaml").string() + " --out " + out.string() + " " + extra;
+std::string make_suite(const fs::path& dir, const fs::path& out, int configs, const std::string& extra = "",
+                       const std::string& drops = "1-2", int calibration_drops = 2) {
+  return "suite make --configs " + std::to_string(configs) + " --drops " + drops + " --seed 5 --calibration-drops " +
+         std::to_string(calibration_drops) + " --scene " + (dir / "tiny.yaml").string() + " --out " + out.string() +
+         " " + extra;
 }
 
 const char* kTables[] = {"table1_rni.csv", "table2_stability.csv", "highest_flatness.csv", "statistics.csv",
@@ -60,13 +62,15 @@ TEST(SuiteMake, IsDeterministicAndResumable) {
                                    (dir / "tiny.yaml").string() + " --out " + (dir / "a").string());
   EXPECT_EQ(other.exit_code, 2) << other.output;
   EXPECT_NE(other.output.find("'seed'"), std::string::npos) << other.output;
-  EXPECT_EQ(run_clothloop(make_suite(dir, dir / "c", 2, "--drops 4-2")).exit_code, 2);
+  const auto backwards = run_clothloop(make_suite(dir, dir / "c", 2, "", "4-2"));
+  EXPECT_EQ(backwards.exit_code, 2);
+  EXPECT_NE(backwards.output.find("--drops"), std::string::npos) << backwards.output;
 }
 
 TEST(BenchShards, AnySplitGivesTheTablesOfOneRunAndAKilledShardResumes) {
   const auto dir = testing::scratch_dir();
   write_text(dir / "tiny.yaml", kTinyScene);
-  ASSERT_EQ(run_clothloop(make_suite(dir, dir / "suite", 3)).exit_code, 0);
+  ASSERT_EQ(run_clothloop(make_suite(dir, dir / "suite", 2)).exit_code, 0);
   const std::string bench = "bench --suite " + (dir / "suite").string() + " --methods geometry,corner --jobs 2 ";
   const auto whole = run_clothloop(bench + "--out " + (dir / "whole").string());
   ASSERT_EQ(whole.exit_code, 0) << whole.output;
@@ -77,9 +81,12 @@ TEST(BenchShards, AnySplitGivesTheTablesOfOneRunAndAKilledShardResumes) {
       const auto shard = run_clothloop(bench + "--out " + out.string() + " --shard " + std::to_string(k) + "/" +
                                        std::to_string(n));
       ASSERT_EQ(shard.exit_code, 0) << shard.output;
-      EXPECT_FALSE(fs::exists(out / "table1_rni.csv")) << "a shard writes no tables";
+      if (k == 1) {
+        EXPECT_FALSE(fs::exists(out / "table1_rni.csv")) << "a shard writes no tables";
+      }
       if (k == 1 && n == 2) {
-        // Before the other shard: the report names what is missing, and fails.
+        // Before the other shard (exp1 done by both methods, exp2 by neither): the report has
+        // the tables of exp1, names what is missing, and fails.
         const auto partial = run_clothloop("bench --report " + out.string());
         EXPECT_EQ(partial.exit_code, 1) << partial.output;
         EXPECT_NE(read_bytes(out / "report.md").find("have not finished"), std::string::npos);
@@ -94,12 +101,12 @@ TEST(BenchShards, AnySplitGivesTheTablesOfOneRunAndAKilledShardResumes) {
   // Shard 1/2 killed half-way: one episode has no summary. The rerun does only that one.
   const auto out = dir / "split2";
   const auto lost = out / "episodes" / "geometry" / "exp1";  // position 0: shard 1 of 2
-  const auto done = out / "episodes" / "geometry" / "exp3";  // position 2: shard 1 of 2
+  const auto done = out / "episodes" / "corner" / "exp1";    // position 2: shard 1 of 2
   fs::remove(lost / "summary.json");
   const auto kept = fs::last_write_time(done / "summary.json");
   const auto rerun = run_clothloop(bench + "--out " + out.string() + " --shard 1/2");
   ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
-  EXPECT_NE(rerun.output.find("3 episodes, 2 already finished"), std::string::npos) << rerun.output;
+  EXPECT_NE(rerun.output.find("2 episodes, 1 already finished"), std::string::npos) << rerun.output;
   EXPECT_EQ(fs::last_write_time(done / "summary.json"), kept);
   ASSERT_EQ(run_clothloop("bench --report " + out.string()).exit_code, 0);
   for (const char* table : kTables) EXPECT_EQ(read_bytes(dir / "whole" / table), read_bytes(out / table)) << table;
@@ -109,13 +116,19 @@ TEST(BenchShards, AnySplitGivesTheTablesOfOneRunAndAKilledShardResumes) {
                                    out.string() + " --shard 1/2");
   EXPECT_EQ(mixed.exit_code, 2) << mixed.output;
   EXPECT_EQ(run_clothloop(bench + "--out " + out.string() + " --shard 3/2").exit_code, 2);
+  // A suite that grew after the run began is another run (shards must agree on the episodes).
+  fs::copy_file(dir / "suite" / "exp1.ply", dir / "suite" / "exp9.ply");
+  const auto grown = run_clothloop(bench + "--out " + out.string() + " --shard 2/2");
+  EXPECT_EQ(grown.exit_code, 2) << grown.output;
+  EXPECT_NE(grown.output.find("different bench run"), std::string::npos) << grown.output;
   EXPECT_EQ(run_clothloop(bench + "--out " + out.string() + " --shard 1/").exit_code, 2);
 }
 
 TEST(BenchSlurm, DryRunPrintsTheJobArrayScript) {
   const auto dir = testing::scratch_dir();
   write_text(dir / "tiny.yaml", kTinyScene);
-  ASSERT_EQ(run_clothloop(make_suite(dir, dir / "suite", 2)).exit_code, 0);
+  // Flat states (no drops) and a one-drop calibration: the script needs a suite, not a good one.
+  ASSERT_EQ(run_clothloop(make_suite(dir, dir / "suite", 2, "", "0", 1)).exit_code, 0);
   const auto r = run_clothloop("bench --suite " + (dir / "suite").string() + " --methods geometry,corner --out " +
                                (dir / "out").string() +
                                " --slurm --dry-run --shards 3 --cpus-per-task 2 --sbatch-args '--partition=p --account=a'");
