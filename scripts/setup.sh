@@ -13,6 +13,10 @@ packages=(cmake g++ make pkg-config
           libgtest-dev googletest libbenchmark-dev gnuplot-nox libqhull-dev)
 fuzz=${CLOTHLOOP_FUZZ:-OFF}
 [ "$fuzz" = ON ] && packages+=(clang libclang-rt-14-dev)
+# With CLOTHLOOP_SLURM=ON (scripts/test.sh sets it) also Slurm and munge, for the `slurm` test's
+# private local cluster (scripts/local_slurm.sh; ~30 s to install). Not for plain runs: on a
+# systemd machine the packages enable their services.
+[ "${CLOTHLOOP_SLURM:-OFF}" = ON ] && packages+=(slurmctld slurmd slurm-client munge)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -2,5 +2,6 @@
 # Sets up, builds, and runs the whole test suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh build
+# The Slurm test (label slurm) runs a local cluster; CLOTHLOOP_SLURM=OFF skips installing it.
+CLOTHLOOP_SLURM=${CLOTHLOOP_SLURM:-ON} bash scripts/setup.sh build
 ctest --test-dir build --output-on-failure -j"$(nproc)" "$@"
