@@ -19,12 +19,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// The one place the bench's reports read an episode's results (its log), so a change of the
-/// episode record touches only this function.
-BenchmarkEpisode load_finished_episode(const BenchEpisode& e) {
-  return read_benchmark_episode(e.method, e.experiment, e.out);
-}
-
 nlohmann::json run_json(const BenchRun& run) {
   return {{"suite", run.suite.string()},
           {"calibration", run.calibration.string()},
@@ -34,6 +28,10 @@ nlohmann::json run_json(const BenchRun& run) {
 }
 
 }  // namespace
+
+BenchmarkEpisode load_finished_episode(const BenchEpisode& e) {
+  return read_benchmark_episode(e.method, e.experiment, e.out);
+}
 
 Shard parse_shard(const std::string& text, const std::string& option) {
   Shard s;
@@ -71,22 +69,33 @@ BenchRun read_bench_run(const fs::path& out_dir) {
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path.string() + ": not valid JSON: " + e.what());
   }
-  BenchRun run;
-  auto field = [&](const char* name) -> const nlohmann::json& {
-    if (!j.is_object() || !j.contains(name)) throw InputError(path.string() + ": missing field '" + name + "'");
-    return j[name];
+  if (!j.is_object()) throw InputError(path.string() + ": not a JSON object");
+  // Each field read on its own, so an error names it.
+  auto field = [&](const char* name, auto& value) {
+    if (!j.contains(name)) throw InputError(path.string() + ": missing field '" + name + "'");
+    try {
+      j[name].get_to(value);
+    } catch (const nlohmann::json::exception&) {
+      throw InputError(path.string() + ": field '" + name + "' has the wrong type");
+    }
   };
-  try {
-    run.suite = field("suite").get<std::string>();
-    run.calibration = field("calibration").get<std::string>();
-    run.methods = field("methods").get<std::vector<std::string>>();
-    run.backend = field("backend").get<std::string>();
-    run.experiments = field("experiments").get<std::vector<std::string>>();
-  } catch (const nlohmann::json::type_error& e) {
-    throw InputError(path.string() + ": a field has the wrong type: " + e.what());
-  }
+  BenchRun run;
+  std::string suite, calibration;
+  field("suite", suite);
+  field("calibration", calibration);
+  field("methods", run.methods);
+  field("backend", run.backend);
+  field("experiments", run.experiments);
+  run.suite = suite, run.calibration = calibration;
   if (run.methods.empty()) throw InputError(path.string() + ": field 'methods' is empty");
   if (run.experiments.empty()) throw InputError(path.string() + ": field 'experiments' is empty");
+  // Names become paths: only the shapes this program writes (no "..", no slashes).
+  for (const auto& m : run.methods)
+    if (m != "geometry" && m != "clustering" && m != "random" && m != "corner")
+      throw InputError(path.string() + ": field 'methods': unknown method '" + m + "'");
+  for (const auto& x : run.experiments)
+    if (x.size() < 4 || x.rfind("exp", 0) != 0 || x.find_first_not_of("0123456789", 3) != std::string::npos)
+      throw InputError(path.string() + ": field 'experiments': '" + x + "' is not exp<N>");
   return run;
 }
 

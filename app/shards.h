@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "app/benchmark_tables.h"
+
 namespace clothloop::app {
 
 /// Shard `index` of `count` (1 ≤ index ≤ count): the episodes whose position in the run's
@@ -52,6 +54,9 @@ BenchRun read_bench_run(const std::filesystem::path& out_dir);
 std::vector<BenchEpisode> bench_episodes(const BenchRun& run, const std::filesystem::path& out_dir);
 bool in_shard(std::size_t position, const Shard& shard);
 bool finished(const BenchEpisode& episode);
+/// A finished episode's results: the one place sharded reports and Slurm estimates read an
+/// episode's log, so a change of the episode record touches only this function.
+BenchmarkEpisode load_finished_episode(const BenchEpisode& episode);
 
 /// Writes the tables, plots, statistics and report.md of the experiments every method has
 /// finished, into `out_dir`; names what is missing (also in report.md). Returns the number of

@@ -16,7 +16,6 @@
 #include <sstream>
 #include <thread>
 
-#include "app/benchmark_tables.h"
 #include "app/common_options.h"
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
@@ -94,7 +93,7 @@ int slurm_time_minutes(const fs::path& out_dir, const BenchRun& run, const Slurm
   for (const auto& e : all)
     if (finished(e)) {
       double s = 0;
-      for (double t : read_benchmark_episode(e.method, e.experiment, e.out).wall_per_iteration_s) s += t;
+      for (double t : load_finished_episode(e).wall_per_iteration_s) s += t;
       seconds.push_back(s);
     }
   double per_episode = 5.0 * load_scene_option((run.suite / "scene.yaml").string(), run.backend).planner.max_iterations;
