@@ -44,7 +44,9 @@ MethodStatistics method_statistics(const std::string& method, const std::vector<
   m.method = method;
   for (const auto* e : episodes) {
     const auto r = rni(e->global);
-    m.rni.push_back(r ? Observation{double(*r), true} : Observation{double(e->global.size()) - 1, false});
+    // Not reached: censored at tau, also for an episode that stopped early (no wrinkle found):
+    // its flatness stays where it stopped, so it would not have reached 50 % within tau either.
+    m.rni.push_back(r ? Observation{double(*r), true} : Observation{tau, false});
     m.reached += r ? 1 : 0;
     m.stability.push_back(stability(e->global));
   }
@@ -106,8 +108,8 @@ std::string verdict(const BenchmarkStatistics& s) {
                         std::max(flip * p.stability_ci.low, flip * p.stability_ci.high)};
     return fmt::format(
         "At n = {} configurations, geometry minus clustering is {:+.2f} iterations in restricted mean RNI (95 % CI "
-        "[{:.2f}, {:.2f}]) and {:+.2f} in stability (95 % CI [{:.2f}, {:.2f}]): the paper's claim that geometry "
-        "flattens faster {} and that it is steadier {} at this n.",
+        "[{:.2f}, {:.2f}]) and {:+.2f} in stability (95 % CI [{:.2f}, {:.2f}]): the paper's ranking on speed "
+        "(geometry faster) {} and on steadiness (geometry steadier) {} at this n.",
         s.methods.front().rni.size(), flip * p.restricted_mean_difference, rmst.low, rmst.high,
         flip * p.stability_difference, stab.low, stab.high, side(rmst), side(stab));
   }

@@ -179,14 +179,37 @@ TEST(BenchmarkStatistics, PairedComparisonSeesTheFasterMethod) {
   EXPECT_TRUE(s.verdict.empty());  // no geometry / clustering pair
 }
 
+TEST(BenchmarkStatistics, VerdictSaysTheRankingHoldsWhenEveryIntervalIsOnThePapersSide) {
+  // Geometry: 50 % at iteration 1 and steady steps (stability 0); clustering: 50 % at 3 after
+  // a relapse (steps +10, −10, +55). Listed clustering first: the verdict is still geometry − clustering.
+  std::vector<BenchmarkEpisode> episodes;
+  for (int k = 0; k < 4; ++k) episodes.push_back(episode("clustering", "exp" + std::to_string(k), {0, 10, 0, 55}));
+  for (int k = 0; k < 4; ++k) episodes.push_back(episode("geometry", "exp" + std::to_string(k), {0, 50, 100, 150}));
+  const auto s = benchmark_statistics(episodes, {"clustering", "geometry"}, 200);
+  EXPECT_NE(s.verdict.find("-2.00 iterations"), std::string::npos) << s.verdict;
+  EXPECT_NE(s.verdict.find("speed (geometry faster) holds"), std::string::npos) << s.verdict;
+  EXPECT_NE(s.verdict.find("steadiness (geometry steadier) holds"), std::string::npos) << s.verdict;
+}
+
+TEST(BenchmarkStatistics, AnEpisodeThatStoppedEarlyIsCensoredAtTheBudget) {
+  // "short" stopped after 1 iteration below 50 % (no wrinkle found): censored at tau = 3, not
+  // at 1, so it counts as "not reached within the budget".
+  const std::vector<BenchmarkEpisode> episodes{episode("a", "exp1", {0, 20, 60, 70}), episode("a", "exp2", {0, 10})};
+  const auto s = benchmark_statistics(episodes, {"a"}, 100);
+  ASSERT_EQ(s.methods[0].rni.size(), 2u);
+  EXPECT_EQ(s.methods[0].rni[1].time, 3);
+  EXPECT_FALSE(s.methods[0].rni[1].event);
+  EXPECT_NEAR(s.methods[0].restricted_mean, (2 + 3) / 2.0, 1e-12);
+}
+
 TEST(BenchmarkStatistics, VerdictNamesAnUnresolvedRanking) {
   // Identical methods: every difference is zero, neither ranking holds.
   std::vector<BenchmarkEpisode> episodes;
   for (const char* m : {"geometry", "clustering"})
     for (int k = 0; k < 4; ++k) episodes.push_back(episode(m, "exp" + std::to_string(k), {0, 30, 40 + 10.0 * k, 90}));
   const auto s = benchmark_statistics(episodes, {"geometry", "clustering"}, 200);
-  EXPECT_NE(s.verdict.find("faster is not resolved"), std::string::npos) << s.verdict;
-  EXPECT_NE(s.verdict.find("steadier is not resolved"), std::string::npos) << s.verdict;
+  EXPECT_NE(s.verdict.find("speed (geometry faster) is not resolved"), std::string::npos) << s.verdict;
+  EXPECT_NE(s.verdict.find("steadiness (geometry steadier) is not resolved"), std::string::npos) << s.verdict;
 }
 
 }  // namespace
