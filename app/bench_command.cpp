@@ -84,6 +84,8 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
     const fs::path scene = suite_dir / "scene.yaml";
     if (!fs::exists(scene)) throw InputError(scene.string() + ": benchmark scene not found");
     refuse_overwriting_inputs(suite_inputs(suite_dir), {}, {out_dir});
+    // Temporaries of a killed earlier run (tables, plots, calibration) are its own to clear.
+    if (fs::exists(out_dir)) remove_stale_temporaries(out_dir);
     // The suite's calibration, or one made now (and kept with the results, so a resumed run
     // normalises the same way).
     fs::path calibration = suite_dir / "scene.calibration.json";
@@ -101,14 +103,15 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
       if (m != "geometry" && m != "clustering" && m != "random" && m != "corner")
         throw InputError("--methods: unknown method '" + m + "'");
 
-    // Finished episodes (summary.json, written last and atomically) are kept and skipped.
+    // Finished episodes are kept and skipped: `flatten` writes summary.json and then
+    // report.md, each atomically, after everything else.
     std::vector<Episode> pending;
     std::vector<Episode> all;
     for (const auto& m : method_list)
       for (const auto& s : states) {
         Episode e{m, s.stem().string(), s, out_dir / "episodes" / m / s.stem().string()};
         all.push_back(e);
-        if (!fs::exists(e.out / "summary.json")) pending.push_back(e);
+        if (!fs::exists(e.out / "summary.json") || !fs::exists(e.out / "report.md")) pending.push_back(e);
       }
     const size_t total = all.size();
     size_t done = total - pending.size();

@@ -72,6 +72,9 @@ void add_flatten_commands(CLI::App& app, const GlobalOptions& global) {
       options.iteration_images = *images;
       options.calibration = calibration_for(*scene_path, *calibration);
       options.quiet = global.quiet;
+      // A folder run again is unfinished until this run finishes: its old summary and report
+      // (what bench resumes by) go first, so a kill never leaves them beside a partial log.
+      for (const char* finished : {"summary.json", "report.md"}) std::filesystem::remove(options.out_dir / finished);
       // Without a state: the scene's cloth crumpled with its own drops and seed.
       ClothState initial;
       if (state->path.empty()) {

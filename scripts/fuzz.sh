@@ -4,6 +4,8 @@
 # timeout, leak or out-of-memory stops the run with the failing input in build-fuzz/findings/;
 # add it to fuzz/regression/<target>/ once fixed (docs/ci.md).
 # Usage: bash scripts/fuzz.sh [SECONDS] [target...]
+# FUZZ_TIMEOUT (default 5 s) is the wall time one input may take before it counts as a hang;
+# raise it on a loaded machine, where a starved process can stall for seconds.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-30}
@@ -20,7 +22,7 @@ for t in "${targets[@]}"; do
   work=build-fuzz/corpus/$t
   mkdir -p "$work"
   cp -n fuzz/corpus/"$t"/* fuzz/regression/"$t"/* "$work"/ 2>/dev/null || true
-  options=(-max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1
+  options=(-max_total_time="$seconds" -timeout="${FUZZ_TIMEOUT:-5}" -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1
            -artifact_prefix=build-fuzz/findings/"$t"-)
   [ -n "${dict[$t]}" ] && options+=(-dict=fuzz/dict/"${dict[$t]}".dict)
   echo "fuzz: $t for ${seconds} s"
