@@ -269,7 +269,9 @@ TEST_F(KilledRuns, BenchKilledAtEachStageResumesToTheSameTables) {
 
   const auto out = *dir_ / "bench_killed";
   std::chrono::steady_clock::time_point started;
-  const auto episode = [&](const char* method, const char* experiment) { return out / "episodes" / method / experiment; };
+  const auto episode = [&](const char* method, const char* experiment) {
+    return out / "episodes" / method / experiment;
+  };
   // Kill points: calibrating (the suite has none; 3 drops take about a second); mid-episode
   // (the first has logged a record); between episodes (the first finished); mid-way through
   // the last; writing the tables and plots.
