@@ -96,6 +96,8 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
     const fs::path scene = suite_dir / "scene.yaml";
     if (!fs::exists(scene)) throw InputError(scene.string() + ": benchmark scene not found");
     refuse_overwriting_inputs(suite_inputs(suite_dir), {}, {out_dir});
+    // Temporaries of a killed earlier run (tables, plots, calibration) are its own to clear.
+    if (fs::exists(out_dir)) remove_stale_temporaries(out_dir);
     // The suite's calibration, or one made now (and kept with the results, so a resumed run
     // normalises the same way).
     fs::path calibration = suite_dir / "scene.calibration.json";

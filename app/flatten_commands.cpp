@@ -58,6 +58,9 @@ void flatten(const FlattenOptions& o, const GlobalOptions& global) {
   options.iteration_images = o.images;
   options.calibration = calibration_for(o.scene_path, o.calibration);
   options.quiet = global.quiet;
+  // A folder run again is unfinished until this run finishes: its old summary and report
+  // (what bench resumes by) go first, so a kill never leaves them beside a partial log.
+  for (const char* finished : {"summary.json", "report.md"}) std::filesystem::remove(options.out_dir / finished);
   const ClothState initial = o.state.path.empty() ? crumpled_cloth(scene) : load_state_option(o.state, scene);
   const EpisodeResult result = run_episode(scene, initial, options);
   write_episode_report(options.out_dir / "report.md", scene, options, result);

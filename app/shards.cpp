@@ -118,7 +118,11 @@ bool in_shard(std::size_t position, const Shard& shard) {
   return position % std::size_t(shard.count) == std::size_t(shard.index - 1);
 }
 
-bool finished(const BenchEpisode& episode) { return fs::exists(episode.out / "summary.json"); }
+// `flatten` writes summary.json and then report.md, each atomically, after everything else: an
+// episode killed between the two is not finished.
+bool finished(const BenchEpisode& episode) {
+  return fs::exists(episode.out / "summary.json") && fs::exists(episode.out / "report.md");
+}
 
 std::size_t write_bench_report(const fs::path& out_dir, std::optional<double> wall_s) {
   const BenchRun run = read_bench_run(out_dir);
