@@ -1,7 +1,7 @@
 // Sharded benchmarks (docs/benchmark.md "Sharding and Slurm"): a bench run is described once in
 // its output folder (bench.json), any number of processes on any number of machines run
 // deterministic shares of its episodes into that folder, and the report is made from whatever
-// has finished. A finished episode is one with summary.json (written last, atomically), so a
+// has finished. A finished episode is one with summary.json and report.md (written last, atomically), so a
 // killed or requeued shard resumes where it stopped.
 #pragma once
 

@@ -111,7 +111,7 @@ TEST(EpisodeLog, ACorruptLineIsBadInputNamingFileLineAndField) {
 }
 
 TEST(EpisodeLog, BenchReadingACorruptFinishedEpisodeExitsWithTwo) {
-  // A finished episode (summary.json) is not rerun but read back for the tables.
+  // A finished episode (summary.json and report.md) is not rerun but read back for the tables.
   const fs::path dir = testing::scratch_dir(), suite = dir / "suite", episode = dir / "out/episodes/geometry/exp1";
   fs::create_directories(suite);
   fs::create_directories(episode);
@@ -120,6 +120,7 @@ TEST(EpisodeLog, BenchReadingACorruptFinishedEpisodeExitsWithTwo) {
                       "{\"global\": {\"min\": 0.0, \"max\": 1.0}, \"local\": null, \"coverage\": null}\n");
   testing::write_text(suite / "exp1.ply", "not read: its episode is finished\n");
   testing::write_text(episode / "summary.json", "{}\n");
+  testing::write_text(episode / "report.md", "# episode\n");
   app::write_episode_log(episode / "log.jsonl", two_records());
   testing::write_text(episode / "log.jsonl", testing::read_bytes(episode / "log.jsonl") + "{\"iteration\": 2,\n");
   const auto r = testing::run_clothloop_bounded(

@@ -42,7 +42,9 @@ class SmallClothEpisode : public ::testing::Test {
     std::filesystem::remove_all(*dir_);
     std::filesystem::create_directories(*dir_);
     write_text(*dir_ / "small.yaml", kSmallScene);
-    ASSERT_EQ(run_clothloop("crumple --scene " + scene() + " --drops 2 --seed 5 --out " + state()).exit_code, 0);
+    // Seed 6: a crumple that leaves the small cloth at about 10 % normalised flatness (seed 5
+    // left it nearly flat once the crossing guard changed the drops; the tests need a crumple).
+    ASSERT_EQ(run_clothloop("crumple --scene " + scene() + " --drops 2 --seed 6 --out " + state()).exit_code, 0);
     const auto calibrated = run_clothloop("calibrate --scene " + scene() + " --drops 4");
     ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;
   }
