@@ -10,7 +10,7 @@ cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLOTHLOOP_SANITIZ
 targets=(all)
 if [ "${1:-}" = -L ] && [ "${2:-}" = sanitize ]; then
   # The subset's test executables, the program they run and the fuzz replays (not app_tests).
-  targets=(clothloop core_tests sim_tests render_tests perception_tests planner_tests app_input_tests statistics_tests)
+  targets=(clothloop core_tests sim_tests render_tests perception_tests planner_tests app_input_tests episode_log_tests statistics_tests)
   for t in scene camera calibration state_ply state_obj state_txt constraints depth_image; do
     targets+=(fuzz_replay_$t)
   done
