@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "app/benchmark_tables.h"
+#include "support/episode_logs.h"
 #include "support/run_command.h"
 #include "support/temp_dir.h"
 
@@ -14,6 +15,7 @@ namespace {
 
 using testing::read_bytes;
 using testing::run_clothloop;
+using testing::without_wall_times;
 using testing::write_text;
 
 TEST(BenchmarkMeasures, RniIsTheFirstIterationAtFiftyPercent) {
@@ -61,16 +63,6 @@ TEST(BenchCommand, AnInterruptedRunResumesWithoutRedoingFinishedEpisodes) {
   for (const char* table : {"table1_rni.csv", "table2_stability.csv", "highest_flatness.csv"})
     EXPECT_EQ(read_bytes(dir / "whole" / table), read_bytes(resumed / table)) << table;
   // Recomputed episodes equal the uninterrupted ones in everything but their wall times.
-  auto without_wall_times = [](const std::filesystem::path& log) {
-    std::string kept;
-    std::istringstream in(read_bytes(log));
-    for (std::string line; std::getline(in, line);) {
-      nlohmann::json record = nlohmann::json::parse(line);
-      record.erase("wall_s");
-      kept += record.dump() + "\n";
-    }
-    return kept;
-  };
   for (const char* episode : {"geometry/exp2", "corner/exp1", "corner/exp2"})
     EXPECT_EQ(without_wall_times(dir / "whole" / "episodes" / episode / "log.jsonl"),
               without_wall_times(resumed / "episodes" / episode / "log.jsonl")) << episode;

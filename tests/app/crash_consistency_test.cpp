@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "support/episode_logs.h"
 #include "support/run_command.h"
 #include "support/temp_dir.h"
 
@@ -25,6 +26,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::read_bytes;
+using testing::without_wall_times;
 using testing::run_clothloop;
 using testing::write_text;
 
@@ -168,17 +170,6 @@ void expect_no_temporaries(const fs::path& folder) {
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path() << " left behind";
 }
 
-/// An episode log without its wall times (the only thing a rerun may change).
-std::string without_wall_times(const fs::path& log) {
-  std::string kept;
-  std::istringstream in(read_bytes(log));
-  for (std::string line; std::getline(in, line);) {
-    nlohmann::json record = nlohmann::json::parse(line);
-    record.erase("wall_s");
-    kept += record.dump() + "\n";
-  }
-  return kept;
-}
 
 nlohmann::json summary_without_wall_time(const fs::path& path) {
   nlohmann::json summary = nlohmann::json::parse(read_bytes(path));

@@ -112,53 +112,58 @@ bool intersect(const std::vector<std::array<int, 3>>& faces, const std::vector<V
   return !self_intersections(mesh).empty();
 }
 
-TEST(CrossingGuard, TriangleFallingThroughASheetInOneStepIsStoppedOnItsSide) {
-  TwoSheets s;
-  std::vector<V> x = s.x_start;
-  for (int k = 4; k < 7; ++k) x[size_t(k)].z() = -0.003;  // 7 mm in one step: through the sheet
-  ASSERT_TRUE(!intersect(s.faces, s.x_start));
-  // Wholly through by the end of the step: no check of the end state alone could tell.
-  ASSERT_TRUE(!intersect(s.faces, x));
+/// The step in which the triangle falls 7 mm, wholly through the sheet, and its positions after
+/// the guard (tolerance 0.1 mm, separation 0.5 mm).
+struct GuardedFall {
+  std::vector<V> unguarded, x;
+  std::vector<char> touched = std::vector<char>(7, 0);
+  GuardStats stats;
+};
+GuardedFall guarded_fall(const TwoSheets& s) {
+  GuardedFall fall;
+  fall.unguarded = s.x_start;
+  for (int k = 4; k < 7; ++k) fall.unguarded[size_t(k)].z() = -0.003;
+  fall.x = fall.unguarded;
   CrossingGuard guard(s.faces, 0.01, 1e-4, 5e-4);
-  std::vector<char> touched(7, 0);
-  guard.apply(x, s.x_start, s.inverse_mass, {s.on_table, V::UnitZ()}, touched);
-  EXPECT_GT(guard.stats().impacts, 0);
+  guard.apply(fall.x, s.x_start, s.inverse_mass, {s.on_table, V::UnitZ()}, fall.touched);
+  fall.stats = guard.stats();
+  return fall;
+}
+
+TEST(CrossingGuard, TriangleFallingThroughASheetInOneStepIsStoppedOnItsSide) {
+  const TwoSheets s;
+  ASSERT_FALSE(intersect(s.faces, s.x_start));
+  const GuardedFall fall = guarded_fall(s);
+  // Wholly through by the end of the step: no check of the end state alone could tell.
+  ASSERT_FALSE(intersect(s.faces, fall.unguarded));
+  EXPECT_GT(fall.stats.impacts, 0);
   // Pushed apart inelastically: the sheet is carried down with the falling triangle, which
   // stays above it.
   for (int k = 4; k < 7; ++k) {
-    const double below = sheet_height_at(s, x, x[size_t(k)]);
-    EXPECT_GT(x[size_t(k)].z(), below) << "node " << k << " went through";
+    const double below = sheet_height_at(s, fall.x, fall.x[size_t(k)]);
+    EXPECT_GT(fall.x[size_t(k)].z(), below) << "node " << k << " went through";
     EXPECT_LT(below, 0.0);
   }
-  EXPECT_FALSE(intersect(s.faces, x));
-  EXPECT_TRUE(touched[4] && touched[0]);
+  EXPECT_FALSE(intersect(s.faces, fall.x));
+  EXPECT_TRUE(fall.touched[4] && fall.touched[0]);
 }
 
 TEST(CrossingGuard, SheetLyingOnTheTableStaysAndTheUpperLayerIsLifted) {
   TwoSheets s;
-  std::vector<V> x = s.x_start;
-  for (int k = 4; k < 7; ++k) x[size_t(k)].z() = -0.003;
   for (int k = 0; k < 4; ++k) s.on_table[size_t(k)] = 1;
-  CrossingGuard guard(s.faces, 0.01, 1e-4, 5e-4);
-  std::vector<char> touched(7, 0);
-  guard.apply(x, s.x_start, s.inverse_mass, {s.on_table, V::UnitZ()}, touched);
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(x[size_t(k)].z(), 0.0) << "the table holds node " << k;
-  for (int k = 4; k < 7; ++k) EXPECT_NEAR(x[size_t(k)].z(), 5e-4, 1e-9);  // left at the separation above
-  EXPECT_FALSE(intersect(s.faces, x));
+  const GuardedFall fall = guarded_fall(s);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(fall.x[size_t(k)].z(), 0.0) << "the table holds node " << k;
+  for (int k = 4; k < 7; ++k) EXPECT_NEAR(fall.x[size_t(k)].z(), 5e-4, 1e-9);  // the separation above
+  EXPECT_FALSE(intersect(s.faces, fall.x));
 }
 
-TEST(CrossingGuard, HeldSheetAndPinnedTriangleEndInAFreezeNotACrossing) {
-  // Neither side may be pushed (both held): nothing can resolve it but taking the motion
-  // back; held nodes keep their prescribed motion, so the crossing is reported.
+TEST(CrossingGuard, HeldSheetStaysWhereTheGripperHasItAndTheTriangleStopsAbove) {
   TwoSheets s;
-  std::vector<V> x = s.x_start;
-  for (int k = 4; k < 7; ++k) x[size_t(k)].z() = -0.003;
-  for (int k = 0; k < 4; ++k) s.inverse_mass[size_t(k)] = 0;
-  CrossingGuard guard(s.faces, 0.01, 1e-4, 5e-4);
-  std::vector<char> touched(7, 0);
-  guard.apply(x, s.x_start, s.inverse_mass, {s.on_table, V::UnitZ()}, touched);
-  for (int k = 4; k < 7; ++k) EXPECT_GT(x[size_t(k)].z(), 0.0);
-  EXPECT_FALSE(intersect(s.faces, x));
+  for (int k = 0; k < 4; ++k) s.inverse_mass[size_t(k)] = 0;  // held: only the gripper moves them
+  const GuardedFall fall = guarded_fall(s);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(fall.x[size_t(k)], s.x_start[size_t(k)]);
+  for (int k = 4; k < 7; ++k) EXPECT_GT(fall.x[size_t(k)].z(), 0.0);
+  EXPECT_FALSE(intersect(s.faces, fall.x));
 }
 
 }  // namespace
