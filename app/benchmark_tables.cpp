@@ -48,13 +48,16 @@ void write_table(const std::filesystem::path& stem, const std::vector<std::strin
 
 BenchmarkEpisode read_benchmark_episode(const std::string& method, const std::string& experiment,
                                         const std::filesystem::path& episode_dir) {
-  BenchmarkEpisode e{method, experiment, {}, {}, {}, {}};
+  BenchmarkEpisode e{method, experiment, {}, {}, {}, {}, 0, 0.0};
   const std::vector<EpisodeRecord> log = read_episode_log(episode_dir / "log.jsonl");
   e.global = flatness_series(log, FlatnessIndex::global, true);
   e.local = flatness_series(log, FlatnessIndex::local, true);
   e.coverage = flatness_series(log, FlatnessIndex::coverage, true);
-  for (const auto& r : log)
+  for (const auto& r : log) {
     if (r.action) e.wall_per_iteration_s.push_back(r.wall_s.total());
+    e.most_intersecting_pairs = std::max(e.most_intersecting_pairs, r.state.intersecting_triangle_pairs);
+    e.largest_strain = std::max(e.largest_strain, r.state.max_strain);
+  }
   return e;
 }
 

@@ -13,6 +13,10 @@ struct BenchmarkEpisode {
   std::string method, experiment;
   std::vector<double> global, local, coverage;  ///< normalised (%) per iteration; NaN = none
   std::vector<double> wall_per_iteration_s;
+  /// Physical validity of the simulated states the episode saw (each before its pull, and the
+  /// last): most intersecting triangle pairs, largest |structural link strain| (relative).
+  int most_intersecting_pairs = 0;
+  double largest_strain = 0;
 };
 
 /// Mean and sample standard deviation (NaN for too few values).

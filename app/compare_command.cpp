@@ -156,21 +156,28 @@ void write_benchmark_comparison(const fs::path& out_dir, const std::vector<std::
   for (size_t b = 0; b < backends.size(); ++b)
     for (const auto& [method, episodes] : results[b]) {
       std::vector<double> rnis, highs, coverages, walls;
-      int reached = 0;
+      int reached = 0, most_intersecting = 0;
+      double largest_strain = 0;
       for (const auto& e : episodes) {
         const auto r = rni(e.global);
         if (r) ++reached, rnis.push_back(*r);
         highs.push_back(highest(e.global));
         coverages.push_back(last_finite(e.coverage));
         walls.insert(walls.end(), e.wall_per_iteration_s.begin(), e.wall_per_iteration_s.end());
+        most_intersecting = std::max(most_intersecting, e.most_intersecting_pairs);
+        largest_strain = std::max(largest_strain, e.largest_strain);
       }
       rows.push_back({backends[b], method, std::to_string(reached) + " / " + std::to_string(episodes.size()),
                       number(mean(rnis)) + " ± " + number(sample_sd(rnis)), number(mean(highs), 1),
-                      number(mean(coverages), 1), number(median(walls), 2)});
+                      number(mean(coverages), 1), number(median(walls), 2), std::to_string(most_intersecting),
+                      number(100 * largest_strain, 1)});
     }
+  // The last two columns: the states the solver produced (clothloop inspect), worst over the
+  // episodes, so a comparison of flattening also shows which backend kept the cloth valid.
   write_table(out_dir / "benchmark_comparison",
               {"backend", "method", "reached 50 % global", "RNI (mean ± SD, reached)", "highest global (%)",
-               "final coverage (%)", "median wall s / iteration"},
+               "final coverage (%)", "median wall s / iteration", "intersecting triangle pairs (most)",
+               "link strain (largest, %)"},
               rows);
 }
 

@@ -2,7 +2,11 @@
 // suite, side by side; a rerun resumes instead of recomputing.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "support/run_command.h"
 #include "support/temp_dir.h"
@@ -45,6 +49,21 @@ TEST(CompareCommand, ChecksAndBenchmarksBothBackendsSideBySide) {
   const std::string table = read_bytes(dir / "cmp" / "benchmark_comparison.md");
   EXPECT_NE(table.find("| bullet | geometry |"), std::string::npos) << table;
   EXPECT_NE(table.find("| massspring | geometry |"), std::string::npos) << table;
+  // The validity columns are the worst simulated state each backend's episodes saw, as the
+  // episode logs record it (clothloop inspect).
+  for (const std::string backend : {"bullet", "massspring"}) {
+    int most = 0;
+    std::istringstream log(read_bytes(dir / "cmp" / backend / "episodes" / "geometry" / "exp1" / "log.jsonl"));
+    for (std::string line; std::getline(log, line);)
+      most = std::max(most, nlohmann::json::parse(line)["state"]["intersecting_triangle_pairs"].get<int>());
+    const auto at = table.find("| " + backend + " | geometry |");
+    ASSERT_NE(at, std::string::npos);
+    std::vector<std::string> cells;
+    std::istringstream row(table.substr(at, table.find('\n', at) - at));
+    for (std::string cell; std::getline(row, cell, '|');) cells.push_back(cell);
+    ASSERT_GE(cells.size(), 10u) << table;
+    EXPECT_EQ(std::stoi(cells[8]), most) << table;  // intersecting triangle pairs (most)
+  }
   EXPECT_NE(read_bytes(dir / "cmp" / "report.md").find("Physical checks"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir / "cmp" / "plots" / "geometry_exp1.png"));
 
