@@ -28,17 +28,43 @@ double sample_sd(const std::vector<double>& v) {
 
 std::string number(double v, int digits) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "–"; }
 
+namespace {
+
+/// A CSV cell (RFC 4180): quoted when it holds a comma, a quote or a line break.
+std::string csv_cell(const std::string& cell) {
+  if (cell.find_first_of(",\"\n") == std::string::npos) return cell;
+  std::string quoted;
+  quoted.reserve(cell.size() + 2);
+  quoted.push_back('"');
+  for (char c : cell) {
+    if (c == '"') quoted.push_back('"');  // a quote is doubled
+    quoted.push_back(c);
+  }
+  quoted.push_back('"');
+  return quoted;
+}
+
+}  // namespace
+
 void write_table(const std::filesystem::path& stem, const std::vector<std::string>& header,
                  const std::vector<std::vector<std::string>>& rows) {
   std::string csv, md = "|";
-  for (size_t k = 0; k < header.size(); ++k) csv += (k ? "," : "") + header[k], md += " " + header[k] + " |";
+  for (size_t k = 0; k < header.size(); ++k) {
+    if (k) csv += ',';
+    csv += csv_cell(header[k]);
+    md += " " + header[k] + " |";
+  }
   csv += "\n";
   md += "\n|";
   for (size_t k = 0; k < header.size(); ++k) md += "---|";
   md += "\n";
   for (const auto& row : rows) {
     md += "|";
-    for (size_t k = 0; k < row.size(); ++k) csv += (k ? "," : "") + row[k], md += " " + row[k] + " |";
+    for (size_t k = 0; k < row.size(); ++k) {
+      if (k) csv += ',';
+      csv += csv_cell(row[k]);
+      md += " " + row[k] + " |";
+    }
     csv += "\n";
     md += "\n";
   }

@@ -24,6 +24,13 @@ TEST(BenchmarkMeasures, RniIsTheFirstIterationAtFiftyPercent) {
   EXPECT_FALSE(app::rni({10, 20, NAN, 40}).has_value());  // censored
 }
 
+TEST(BenchmarkTables, CsvCellsWithCommasOrQuotesAreQuoted) {
+  const auto dir = testing::scratch_dir();
+  app::write_table(dir / "t", {"method", "RNI (mean ± SD, reached)"}, {{"geometry", "say \"9\""}});
+  EXPECT_EQ(read_bytes(dir / "t.csv"), "method,\"RNI (mean ± SD, reached)\"\ngeometry,\"say \"\"9\"\"\"\n");
+  EXPECT_NE(read_bytes(dir / "t.md").find("| RNI (mean ± SD, reached) |"), std::string::npos);
+}
+
 TEST(BenchmarkMeasures, StabilityIsTheSdOfIterationDifferences) {
   // Differences 10, 10, 10: perfectly steady progress has stability 0.
   EXPECT_NEAR(app::stability({0, 10, 20, 30}), 0.0, 1e-12);
