@@ -84,7 +84,6 @@ class ContactLayer {
   /// The backend replaced the positions (a restored state): the crossing guard looks for
   /// intersecting triangles again on the next step.
   void positions_replaced() { guard_.positions_replaced(); }
-  const GuardStats& guard_stats() const { return guard_.stats(); }
 
   /// While the cloth touches the table at its edge (part of it may hang over), alternates
   /// `rounds` passes over the structural and shear `links` (distance projections) with the

@@ -6,12 +6,12 @@
 // reach in time; once through, the links hold the cloth in that tangle. This guard checks the
 // step's final motion continuously (vertex–face and edge–edge, continuous_collision.h). A
 // pair that passes through each other is first pushed apart along the normal at the time of
-// impact (an inelastic impact, `kImpactRounds` rounds); a pair still crossing after that has
-// the step's motion of its nodes taken back (they stay where they started the step, with no
-// velocity). Nodes that do not move cannot cross each other, so repeating this over the nodes
-// that changed ends with a motion free of crossings: the fail-safe of Provot's (1997) impact
-// zones and of Bridson, Fedkiw and Anderson (2002, §7.4), with the zone held still instead of
-// moving rigidly.
+// impact (an inelastic impact, `kImpactRounds` rounds). Pairs still crossing join impact
+// zones that each move by one translation (Provot 1997; Bridson, Fedkiw and Anderson 2002,
+// §7.4, translation only), merging until nothing crosses. If zones cannot resolve it (held by
+// the gripper and pinned elsewhere), the step's motion of the pair's movable nodes is taken
+// back (they stay where they started, with no velocity): nodes that do not move cannot cross
+// each other, so this always ends with a motion free of crossings.
 //
 // A state given with intersections (an old crumpled file) cannot be freed by such a guard;
 // the triangles that intersect at the start of a step are found (every `kTangleCheckSteps`
@@ -70,8 +70,6 @@ class CrossingGuard {
   }
 
   const GuardStats& stats() const { return stats_; }
-  bool debug_tangled(int i) const { return !tangled_.empty() && tangled_[size_t(i)]; }
-  bool debug_has_vf(int i, int f) const { for (auto& p : vertex_faces_) if (p.node == i && p.face == f) return true; return false; }
 
   /// Steps between two searches for intersecting triangles at the start of a step.
   static constexpr int kTangleCheckSteps = 60;
