@@ -99,7 +99,9 @@ void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::v
   edge_edges_.clear();
   seen_.assign(edges_.size(), -1);
   for (int e = 0; e < int(edges_.size()); ++e) {
-    const auto [a, b] = edges_[size_t(e)];
+    // Plain names, not a structured binding: C++17 lambdas cannot capture bindings (clang rejects it).
+    const int a = edges_[size_t(e)][0];
+    const int b = edges_[size_t(e)][1];
     const Eigen::AlignedBox3d& box = edge_boxes_[size_t(e)];
     edge_hash_.for_each_candidate(box, [&](int other) {
       if (other <= e || seen_[size_t(other)] == e) return;  // each pair once, as (lower, higher)
