@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
-# Builds clothloop with AddressSanitizer + UndefinedBehaviorSanitizer (RelWithDebInfo) in
+# Builds clothloop with AddressSanitizer + UndefinedBehaviorSanitizer (-O1, line tables) in
 # build-asan and runs the test suite under it; any report fails the run (docs/ci.md).
 # Usage: bash scripts/sanitize.sh [ctest arguments...]   (CI: -L sanitize, the subset it builds)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=build-asan
 # CLOTHLOOP_SANITIZE: -fsanitize=address,undefined -fno-sanitize-recover=undefined (CMakeLists.txt).
-cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCLOTHLOOP_SANITIZE=ON -DCLOTHLOOP_BENCH=OFF >/dev/null
+# -O1 -g1: about 45 % less compile time than RelWithDebInfo's -O2 -g (measured on app/episode.cpp,
+# 34 s -> 19 s); line tables are all a sanitizer report's stack trace needs.
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DCLOTHLOOP_SANITIZE=ON -DCLOTHLOOP_BENCH=OFF >/dev/null
 targets=(all)
 if [ "${1:-}" = -L ] && [ "${2:-}" = sanitize ]; then
   # The subset's test executables, the program they run and the fuzz replays (not app_tests).
