@@ -1,10 +1,12 @@
 #include "app/calibration_io.h"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "app/depth_camera.h"
 #include "app/scene_camera.h"
 #include "app/scene_perception.h"
+#include "clothloop/core/errors.h"
 #include "clothloop/perception/perceive.h"
 #include "clothloop/sim/simulator.h"
 #include "default_calibration_json.h"  // generated: kDefaultCalibrationJson
@@ -50,11 +52,28 @@ Calibration calibrate(const Scene& scene, int drops) {
   const Flatness crumpled = measure(scene, sim->state(), depth_camera, noise_seed + 1);
   spdlog::info("after {} grasp-and-drops: global {:.4f}, local {:.1f}, coverage {:.4f}", drops, crumpled.global.raw,
                crumpled.local->raw, crumpled.coverage.raw);
+  return calibration_from(flat, crumpled, scene.cloth.size[0] * scene.cloth.size[1]);
+}
+
+Calibration calibration_from(const Flatness& flat, const Flatness& crumpled, double flat_area_m2) {
+  // A crumple that reads like the flat cloth (too few drops, or a camera that misses the
+  // cloth) gives a range of zero width: refuse it here rather than write a file that every
+  // later read refuses (read_calibration).
+  const auto check = [](const char* index, double flat_value, double crumpled_value) {
+    if (flat_value == crumpled_value)
+      throw InputError(fmt::format("calibrate: the crumpled cloth reads the same {} as the flat one ({:.6g}), so "
+                                   "its calibration range would be empty; crumple more (--drops) or check that the "
+                                   "camera sees the cloth",
+                                   index, flat_value));
+  };
+  check("global flatness", flat.global.raw, crumpled.global.raw);
+  if (flat.local && crumpled.local) check("local flatness", flat.local->raw, crumpled.local->raw);
+  check("coverage", flat.coverage.raw, crumpled.coverage.raw);
   Calibration c;
   c.global = CalibrationRange{flat.global.raw, crumpled.global.raw};
-  c.local = CalibrationRange{flat.local->raw, crumpled.local->raw};
+  if (flat.local && crumpled.local) c.local = CalibrationRange{flat.local->raw, crumpled.local->raw};
   c.coverage = CalibrationRange{flat.coverage.raw, crumpled.coverage.raw};
-  c.flat_area_m2 = scene.cloth.size[0] * scene.cloth.size[1];
+  c.flat_area_m2 = flat_area_m2;
   return c;
 }
 

@@ -5,6 +5,7 @@
 
 #include "clothloop/core/scene.h"
 #include "clothloop/perception/calibration.h"
+#include "clothloop/perception/wrinkle.h"
 
 namespace clothloop::app {
 
@@ -19,5 +20,9 @@ Calibration calibration_for(const std::filesystem::path& scene_path, const std::
 /// Paper §4.2: min = each index on the flat cloth at rest; max = after 20 grasp-and-drops.
 /// (The paper drops "the flattest region"; we drop random nodes, driven by the scene seed.)
 Calibration calibrate(const Scene& scene, int drops = 20);
+
+/// The calibration of these two readings: each index from its flat to its crumpled value.
+/// InputError naming the index if the two read the same (a range of zero width).
+Calibration calibration_from(const Flatness& flat, const Flatness& crumpled, double flat_area_m2);
 
 }  // namespace clothloop::app

@@ -6,3 +6,8 @@ foreach(module sim render perception)
     target_compile_definitions(${module}_bench PRIVATE CLOTHLOOP_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
   endif()
 endforeach()
+
+# The material measurements of docs/simulation.md (drape coefficient, curtain drop): a plain
+# program, not a Google Benchmark.
+add_executable(material_study material_study.cpp)
+target_link_libraries(material_study PRIVATE clothloop_sim)

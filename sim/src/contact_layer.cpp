@@ -27,6 +27,75 @@ Vector3d plane_barycentric(const Vector3d& p, const Vector3d& a, const Vector3d&
   return {1 - v - w, v, w};
 }
 
+/// Which side of the box [lo, hi] a point lies on, per axis (-1 below, 0 within, +1 above),
+/// packed as one small integer: points with the same code and at most one axis outside see
+/// the same face of the box.
+int box_region(const Vector3d& x, const Vector3d& lo, const Vector3d& hi) {
+  int code = 0;
+  for (int k = 0; k < 3; ++k) code = code * 3 + (x[k] < lo[k] ? 0 : x[k] > hi[k] ? 2 : 1);
+  return code;
+}
+
+/// box_region of the points above the top face (within x and y, above z).
+constexpr int kTopRegion = (1 * 3 + 1) * 3 + 2;
+
+bool sees_one_face(int code) {
+  int outside = 0;
+  for (int k = 0; k < 3; ++k, code /= 3) outside += code % 3 != 1;
+  return outside <= 1;
+}
+
+Vector3d closest_box_point(const Vector3d& x, const Vector3d& lo, const Vector3d& hi) {
+  return x.cwiseMax(lo).cwiseMin(hi);
+}
+
+/// The parameter t in [0, 1] of the point of segment a + t (b − a) closest to the box. The
+/// distance to a convex set is convex along a line, so a golden-section search finds it.
+double closest_segment_parameter(const Vector3d& a, const Vector3d& b, const Vector3d& lo, const Vector3d& hi) {
+  const auto distance = [&](double t) {
+    const Vector3d x = a + t * (b - a);
+    return (x - closest_box_point(x, lo, hi)).squaredNorm();
+  };
+  constexpr double kGolden = 0.6180339887498949;
+  double t0 = 0, t1 = 1;
+  double u = t1 - kGolden * (t1 - t0), w = t0 + kGolden * (t1 - t0);
+  double du = distance(u), dw = distance(w);
+  for (int iteration = 0; iteration < 40; ++iteration) {  // 0.618^40: 4e-9 of the segment
+    if (du <= dw) {
+      t1 = w, w = u, dw = du;
+      u = t1 - kGolden * (t1 - t0), du = distance(u);
+    } else {
+      t0 = u, u = w, du = dw;
+      w = t0 + kGolden * (t1 - t0), dw = distance(w);
+    }
+  }
+  return 0.5 * (t0 + t1);
+}
+
+/// The middle of the part of segment a + t (b − a) inside the box (slab clipping), as t.
+double middle_inside(const Vector3d& a, const Vector3d& b, const Vector3d& lo, const Vector3d& hi) {
+  double t0 = 0, t1 = 1;
+  for (int k = 0; k < 3; ++k) {
+    const double d = b[k] - a[k];
+    if (std::abs(d) < 1e-15) continue;
+    const double u = (lo[k] - a[k]) / d, w = (hi[k] - a[k]) / d;
+    t0 = std::max(t0, std::min(u, w));
+    t1 = std::min(t1, std::max(u, w));
+  }
+  return 0.5 * (t0 + t1);
+}
+
+/// Depth of a point inside the box below its nearest face, and that face's outward normal.
+double nearest_face(const Vector3d& x, const Vector3d& lo, const Vector3d& hi, Vector3d& normal) {
+  double shallowest = INFINITY;
+  for (int k = 0; k < 3; ++k)
+    for (double sign : {-1.0, 1.0}) {
+      const double depth = sign > 0 ? hi[k] - x[k] : x[k] - lo[k];
+      if (depth < shallowest) shallowest = depth, normal = sign * Vector3d::Unit(k);
+    }
+  return std::max(0.0, shallowest);
+}
+
 }  // namespace
 
 std::unique_ptr<ContactLayer> make_contact_layer(const Scene& scene, const ClothState& initial,
@@ -76,10 +145,12 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
   if (params_.table_contact) {
     // At the table's edge, link rounds alternate with the table (set_table_link_rounds).
     if (resolve_table_contact(p, dt) > 0) {
+      resolve_rim_contact(p);
       for (int round = 0; round < link_rounds_; ++round) {
         project_links(p, p.inverse_mass);
         on_table_.assign(n, 0);
         resolve_table_contact(p, dt);
+        resolve_rim_contact(p);
       }
     }
   }
@@ -334,13 +405,10 @@ std::pair<int, double> entry_face(const Vector3d& x0, const Vector3d& x, const V
     }
   }
   if (axis >= 0) return {axis, sign};
-  double shallowest = INFINITY;
-  for (int k = 0; k < 3; ++k)
-    for (double s : {-1.0, 1.0}) {
-      const double depth = s > 0 ? hi[k] - x[k] : x[k] - lo[k];
-      if (depth < shallowest) shallowest = depth, axis = k, sign = s;
-    }
-  return {axis, sign};
+  Vector3d normal;
+  nearest_face(x, lo, hi, normal);
+  normal.cwiseAbs().maxCoeff(&axis);
+  return {axis, normal[axis]};
 }
 
 }  // namespace
@@ -362,7 +430,13 @@ int ContactLayer::resolve_table_contact(ParticleView& p, double dt) {
   for (size_t i = 0; i < p.x.size(); ++i) {
     if (p.inverse_mass[i] == 0 || on_table_[i]) continue;  // held by the gripper, or done
     Vector3d x = R.transpose() * p.x[i];
-    if ((x.array() <= lo.array()).any() || (x.array() >= hi.array()).any()) continue;
+    if ((x.array() <= lo.array()).any() || (x.array() >= hi.array()).any()) {
+      // Beside the box (hanging over an edge) within two edge lengths: its links may wrap the rim.
+      const Vector3d top_lo(lo.x() + r, lo.y() + r, lo.z() + r), top_hi(hi.x() - r, hi.y() - r, 0.0);
+      const bool above_top = box_region(x, top_lo, top_hi) == kTopRegion;
+      edge_contacts += !above_top && (x - closest_box_point(x, top_lo, top_hi)).norm() < 2 * cell_size_;
+      continue;
+    }
     const Vector3d x_start = R.transpose() * p.x_start[i];
     const auto [axis, sign] = entry_face(x_start, x, lo, hi, 0.5 * r);
     const Vector3d normal = sign * Vector3d::Unit(axis);
@@ -384,6 +458,57 @@ int ContactLayer::resolve_table_contact(ParticleView& p, double dt) {
     edge_contacts += !on_table_[i] || to_side < 2 * cell_size_;
   }
   return edge_contacts;
+}
+
+// Node contact alone lets a link cut the table's rim: a cloth draped over an edge then hangs
+// from links stretched across the rim instead of lying on it, and the corners of a small
+// table, where the whole hanging flap pulls on a few links, overstretched them by 35 % at
+// 60 × 60 nodes (and more, the finer the mesh). Here the rim pushes back on the link itself:
+// the closest point p(t) = (1 − t) a + t b of a segment to the box, if nearer than the node
+// radius, moves out along the normal (from the box's closest point, the bisector at a rim) by
+// the missing distance, split between the ends by their barycentric weight and inverse mass
+// (the edge–edge response of Bridson et al. 2002, §7.1, against a fixed edge). Only segments
+// whose ends see different faces of the box can pass closer than both ends; a link lying on
+// the top or hanging beside one side is left to the node contact.
+int ContactLayer::resolve_rim_contact(ParticleView& p) {
+  const Eigen::Matrix3d& R = params_.table_to_world;
+  const double r = params_.node_radius;
+  const Vector3d hi(params_.table_half_size[0], params_.table_half_size[1], 0.0);
+  const Vector3d lo(-hi.x(), -hi.y(), -params_.table_thickness);
+  int pushed = 0;
+  for (const Link& link : round_links_) {
+    const size_t a = size_t(link.a), b = size_t(link.b);
+    const double wa = p.inverse_mass[a], wb = p.inverse_mass[b];
+    if (wa + wb == 0) continue;
+    const Vector3d xa = R.transpose() * p.x[a], xb = R.transpose() * p.x[b];
+    const int region_a = box_region(xa, lo, hi), region_b = box_region(xb, lo, hi);
+    if (region_a == region_b && sees_one_face(region_a)) continue;
+    const Eigen::AlignedBox3d segment_box(xa.cwiseMin(xb), xa.cwiseMax(xb));
+    if (!segment_box.intersects(Eigen::AlignedBox3d(lo.array() - r, hi.array() + r))) continue;
+    double t = closest_segment_parameter(xa, xb, lo, hi);
+    Vector3d point = xa + t * (xb - xa);
+    const Vector3d offset = point - closest_box_point(point, lo, hi);
+    const double distance = offset.norm();
+    if (distance >= r) continue;
+    Vector3d normal;
+    double missing;
+    if (distance > 1e-12) {
+      normal = offset / distance;
+      missing = r - distance;
+    } else {  // through the box (across a corner): out of the face nearest the inside part's middle
+      t = middle_inside(xa, xb, lo, hi);
+      point = xa + t * (xb - xa);
+      missing = r + nearest_face(point, lo, hi, normal);
+    }
+    const double share = (1 - t) * (1 - t) * wa + t * t * wb;
+    if (share <= 0) continue;
+    const Vector3d push = (missing / share) * normal;
+    p.x[a] += R * ((1 - t) * wa * push);
+    p.x[b] += R * (t * wb * push);
+    touched_[a] = touched_[b] = 1;
+    ++pushed;
+  }
+  return pushed;
 }
 
 }  // namespace clothloop::sim_detail

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "app/calibration_io.h"
+#include "clothloop/core/errors.h"
 #include "support/run_command.h"
 #include "support/temp_dir.h"
 
@@ -67,6 +69,33 @@ TEST(CalibrationConsistency, AFlatClothReadsFlatUnderKinectNoise) {
 
 TEST(CalibrationConsistency, AFlatClothReadsFlatOnATiltedTable) {
   expect_consistent(calibrate_then_observe_flat(scratch_dir(), "table: {tilt_deg: 10}\n"));
+}
+
+TEST(CalibrationRanges, AnIndexThatReadsTheSameFlatAndCrumpledIsRefusedByName) {
+  // A crumple the camera cannot tell from the flat cloth would give a zero-width range, which
+  // every later read of the file refuses: calibrate refuses it first, naming the index.
+  Flatness flat, crumpled;
+  flat.global.raw = 0.8, crumpled.global.raw = 2.4;
+  flat.local = FlatnessValue{10.0, {}}, crumpled.local = FlatnessValue{900.0, {}};
+  flat.coverage.raw = 1.0, crumpled.coverage.raw = 0.5;
+  const Calibration c = app::calibration_from(flat, crumpled, 0.25);
+  EXPECT_EQ(c.global->min, 0.8);
+  EXPECT_EQ(c.global->max, 2.4);
+  EXPECT_EQ(c.local->max, 900.0);
+  EXPECT_EQ(c.coverage->max, 0.5);
+  EXPECT_EQ(c.flat_area_m2, 0.25);
+  for (const std::string index : {"global flatness", "local flatness", "coverage"}) {
+    Flatness same = crumpled;
+    if (index == "global flatness") same.global.raw = flat.global.raw;
+    if (index == "local flatness") same.local->raw = flat.local->raw;
+    if (index == "coverage") same.coverage.raw = flat.coverage.raw;
+    try {
+      app::calibration_from(flat, same, 0.25);
+      ADD_FAILURE() << index << ": expected an InputError";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("same " + index), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace

@@ -10,3 +10,9 @@ target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)  # i
 clothloop_test(sim_crumple_tests
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/crumple/crumple_integrity_test.cpp
   LIBS clothloop_sim)
+
+# Whole cloths draped over a small table: a minute of simulation, not in the sanitizer subset
+# (tests/sim/drape).
+clothloop_test(sim_drape_tests
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/drape/drape_test.cpp
+  LIBS clothloop_sim)

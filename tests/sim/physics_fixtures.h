@@ -9,6 +9,7 @@
 #include <string>
 
 #include "clothloop/core/scene.h"
+#include "clothloop/core/table.h"
 #include "clothloop/sim/physical_checks.h"
 #include "clothloop/sim/simulator.h"
 
@@ -55,6 +56,28 @@ inline double deepest_inside_table(const ClothState& s, const Scene& scene) {
   double deepest = 0;
   for (const auto& x : s.mesh.positions)
     deepest = std::max(deepest, std::min({hx - std::abs(x.x()), hy - std::abs(x.y()), -x.z()}));
+  return deepest;
+}
+
+/// Deepest any structural link (the segment between its nodes) passes inside the (untilted)
+/// table box (Table::kDepth deep), sampled at 100 points per link (m); <= 0 when none cuts into it. Node contact
+/// alone cannot see a link that cuts the rim with both ends outside.
+inline double deepest_link_inside_table(const ClothState& s, const Scene& scene) {
+  const double hx = scene.table.size[0] / 2, hy = scene.table.size[1] / 2;
+  double deepest = 0;
+  const auto sample = [&](int a, int b) {
+    for (int k = 1; k < 100; ++k) {
+      const Eigen::Vector3d x = s.mesh.positions[size_t(a)] + (k / 100.0) * (s.mesh.positions[size_t(b)] - s.mesh.positions[size_t(a)]);
+      const double depth = std::min({hx - std::abs(x.x()), hy - std::abs(x.y()), -x.z(), x.z() + Table::kDepth});
+      deepest = std::max(deepest, depth);
+    }
+  };
+  const ClothMesh& m = s.mesh;
+  for (int row = 0; row < m.rows; ++row)
+    for (int col = 0; col < m.cols; ++col) {
+      if (col + 1 < m.cols) sample(m.node(row, col), m.node(row, col + 1));
+      if (row + 1 < m.rows) sample(m.node(row, col), m.node(row + 1, col));
+    }
   return deepest;
 }
 

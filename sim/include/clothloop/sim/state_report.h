@@ -22,4 +22,10 @@ struct StateReport {
 /// Measures `state`. Deterministic.
 StateReport inspect_state(const ClothState& state);
 
+/// Area (m²) the cloth covers seen from above (world z): the union of its triangles projected
+/// onto the xy plane, rasterised on a grid of `cell` metres by testing each cell centre.
+/// Overlapping layers count once; a triangle hanging vertically covers (almost) nothing. For
+/// the drape coefficient and crumple coverage (docs/simulation.md).
+double projected_area(const ClothState& state, double cell = 0.001);
+
 }  // namespace clothloop

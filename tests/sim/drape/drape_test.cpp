@@ -1,0 +1,73 @@
+// Whole-cloth behaviour that belongs to the material and the table, not to the mesh: a fabric
+// draped over a small table (Cusick's drape test, squared to fit our box table). Minutes of
+// simulation in all, so not in the sanitizer subset. The resolution and backend studies that
+// docs/simulation.md quotes are made with bench/material_study.cpp.
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <string>
+
+#include "clothloop/core/fabric.h"
+#include "clothloop/core/scene.h"
+#include "clothloop/sim/simulator.h"
+#include "clothloop/sim/state_report.h"
+
+namespace clothloop {
+namespace {
+
+TEST(ProjectedArea, FlatClothCoversItsOwnAreaAndAFoldedOneHalf) {
+  Scene scene = default_scene();
+  scene.cloth.resolution = {13, 13};  // a column of nodes on x = 0
+  const double area = scene.cloth.size[0] * scene.cloth.size[1];
+  EXPECT_NEAR(projected_area(flat_cloth(scene, 0.0)), area, 0.01 * area);
+  ClothState folded = flat_cloth(scene, 0.0);  // fold the +x half over the −x half
+  for (auto& x : folded.mesh.positions)
+    if (x.x() > 0) x = Eigen::Vector3d(-x.x(), x.y(), x.z() + 0.004);
+  EXPECT_NEAR(projected_area(folded), area / 2, 0.02 * area);
+}
+
+/// Cusick's drape tester holds a 30 cm disc on an 18 cm pedestal; here a 0.3 m square cloth of
+/// the preset's weight lies centred on a 0.18 m square table, starting flat 1 mm above it.
+constexpr double kClothSide = 0.3, kTableSide = 0.18;
+
+struct Drape {
+  double coefficient = 0;  ///< (projected area − table area) / (cloth area − table area)
+  double max_strain = 0;
+  bool settled = false;
+};
+
+Drape drape(const std::string& preset_name, int nodes) {
+  const FabricPreset* preset = find_fabric_preset(preset_name);
+  Scene scene = default_scene();
+  scene.cloth.material = preset_name;
+  scene.cloth.fabric = preset->material;
+  scene.cloth.size = {kClothSide, kClothSide};
+  scene.cloth.resolution = {nodes, nodes};
+  scene.cloth.mass = preset->areal_density * kClothSide * kClothSide;
+  scene.table.size = {kTableSide, kTableSide};
+  scene.sim.settle_max_time = 5.0;
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.001));
+  Drape d;
+  d.settled = settle(*sim, scene.sim).settled;
+  const ClothState s = sim->state();
+  const double table = kTableSide * kTableSide, cloth = kClothSide * kClothSide;
+  d.coefficient = (projected_area(s) - table) / (cloth - table);
+  d.max_strain = max_structural_strain(s);
+  return d;
+}
+
+TEST(Drape, DenimDrapesLessThanCottonAndTheCornersHoldTheirLinks) {
+  // 30 × 30 nodes on Bullet. Each corner flap hangs from the few links at the table's corner;
+  // the rim contact lets them wrap it (before: 10.5 % strain there for cotton, now 5 %).
+  const Drape cotton = drape("cotton", 30), denim = drape("denim", 30);
+  EXPECT_TRUE(cotton.settled);
+  EXPECT_TRUE(denim.settled);
+  EXPECT_GT(denim.coefficient, cotton.coefficient + 0.1) << "denim (G = 400 µN·m) is far stiffer than cotton (60)";
+  EXPECT_GT(cotton.coefficient, 0.2) << "a 25 mm bending length holds the flaps out";
+  EXPECT_LT(cotton.coefficient, 0.9);
+  EXPECT_LT(cotton.max_strain, 0.08);
+  EXPECT_LT(denim.max_strain, 0.08);
+}
+
+}  // namespace
+}  // namespace clothloop
