@@ -209,6 +209,7 @@ void read_sim(Section s, SimParams& p) {
   s.read("solver_iterations", p.solver_iterations);
   s.read("settle_speed", p.settle_speed);
   s.read("settle_window", p.settle_window);
+  s.read("settle_rule", p.settle_rule);
   s.read("settle_max_time", p.settle_max_time);
   s.read("seed", p.seed);
   s.reject_unknown_keys();
@@ -218,6 +219,7 @@ void read_sim(Section s, SimParams& p) {
   s.check("solver_iterations", p.solver_iterations >= 1 && p.solver_iterations <= 200, "must be in [1, 200]");
   s.check("settle_speed", positive(p.settle_speed), "must be > 0 (m/s)");
   s.check("settle_window", non_negative(p.settle_window), "must be ≥ 0 (s)");
+  s.check("settle_rule", p.settle_rule == "means" || p.settle_rule == "pairs", "must be means or pairs");
   s.check("settle_max_time", non_negative(p.settle_max_time) && p.settle_max_time <= 600, "must be in [0, 600] s");
 }
 

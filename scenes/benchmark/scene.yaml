@@ -25,6 +25,7 @@ sim:
   solver_iterations: 30
   settle_speed: 0.005       # m/s
   settle_window: 0.1        # s
+  settle_rule: means        # means (window means, issue 13) | pairs (before)
   settle_max_time: 2.0      # s
   seed: 1
 gripper:

@@ -55,11 +55,13 @@ double largest_move(const std::vector<Eigen::Vector3d>& a, const std::vector<Eig
 
 }  // namespace
 
-// Settled means: over a whole window, no node moved faster than settle_speed on average.
-// Positions are compared as means over two consecutive steps, so a contact that makes a node
-// flip back and forth with the step (a period-2 limit cycle of a position-based solver, a
-// fraction of a millimetre) does not count as motion, while any drift does.
-SettleResult settle(ClothSimulator& sim, const SimParams& params, const StepObserver& observer) {
+namespace {
+
+// settle_rule `pairs` (the rule before issue 13): positions are compared as means over two
+// consecutive steps, a window apart, so a contact that makes a node flip back and forth with
+// the step (a period-2 limit cycle of a position-based solver, a fraction of a millimetre)
+// does not count as motion, while any drift does. Jitter of a longer period does count.
+SettleResult settle_pairs(ClothSimulator& sim, const SimParams& params, const StepObserver& observer) {
   SettleResult result;
   const double dt = sim.timestep();
   const long max_steps = std::lround(params.settle_max_time / dt);
@@ -87,6 +89,58 @@ SettleResult settle(ClothSimulator& sim, const SimParams& params, const StepObse
     anchor = mean, anchor_step = k;
   }
   return result;
+}
+
+// settle_rule `means`: each node's mean position over the last `window` steps against its mean
+// over the `window` steps before, checked after every step. A node drifting at speed v shows
+// exactly v (the two means are one window apart in time); a node jittering in a tight contact
+// with any period up to the window (the contact layer and crossing guard make periods of 2 to
+// about 10 steps on crumpled states) averages out. Measured on 20 crumpled states after a
+// planner pull (docs/performance.md "Settling"): it ends settling about a third earlier than
+// `pairs`, with the same perceived flatness and coverage as after 3 s of settling.
+SettleResult settle_means(ClothSimulator& sim, const SimParams& params, const StepObserver& observer) {
+  SettleResult result;
+  const double dt = sim.timestep();
+  const long max_steps = std::lround(params.settle_max_time / dt);
+  const long window = std::max(2L, std::lround(params.settle_window / dt));
+  // The last 2·window positions (a ring), and the sums over its newer and older halves,
+  // updated as steps enter and leave them: O(nodes) per step whatever the window.
+  std::vector<std::vector<Eigen::Vector3d>> ring(size_t(2 * window));
+  const size_t n = sim.state().size();
+  std::vector<Eigen::Vector3d> newer(n, Eigen::Vector3d::Zero()), older(n, Eigen::Vector3d::Zero());
+  const double threshold = params.settle_speed * double(window) * double(window) * dt;  // on |newer − older|
+  for (long k = 0; k < max_steps; ++k) {
+    sim.step();
+    if (observer) observer(sim);
+    result.duration_s += dt;
+    result.max_speed = sim.max_speed();
+    std::vector<Eigen::Vector3d>& slot = ring[size_t(k % (2 * window))];
+    if (k >= 2 * window)  // the oldest position leaves the older half
+      for (size_t i = 0; i < n; ++i) older[i] -= slot[i];
+    slot = sim.state().mesh.positions;
+    if (k >= window) {  // the position `window` steps ago moves from the newer half to the older
+      const std::vector<Eigen::Vector3d>& middle = ring[size_t((k - window) % (2 * window))];
+      for (size_t i = 0; i < n; ++i) newer[i] -= middle[i], older[i] += middle[i];
+    }
+    for (size_t i = 0; i < n; ++i) newer[i] += slot[i];
+    if (k + 1 < 2 * window) continue;
+    double largest2 = 0;
+    for (size_t i = 0; i < n; ++i) largest2 = std::max(largest2, (newer[i] - older[i]).squaredNorm());
+    const double largest = std::sqrt(largest2);
+    result.window_speed = largest / (double(window) * double(window) * dt);
+    if (largest < threshold) {
+      result.settled = true;
+      return result;
+    }
+  }
+  return result;
+}
+
+}  // namespace
+
+SettleResult settle(ClothSimulator& sim, const SimParams& params, const StepObserver& observer) {
+  if (params.settle_rule == "pairs") return settle_pairs(sim, params, observer);
+  return settle_means(sim, params, observer);
 }
 
 std::vector<int> nodes_to_grasp(const ClothState& state, const Eigen::Vector2d& xy, double radius,

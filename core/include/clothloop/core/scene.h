@@ -101,6 +101,11 @@ struct SimParams {
   int solver_iterations = 30;         ///< Bullet position iterations per step
   double settle_speed = 0.005;        ///< m/s: settled when every node is slower than this...
   double settle_window = 0.1;         ///< ...for this long (s)
+  /// How node speed is measured for settling (docs/simulation.md "Settling"): `means` (each
+  /// node's mean position over the last window against its mean over the window before, so
+  /// contact jitter of any period up to the window cancels) or `pairs` (positions averaged
+  /// over two steps, compared a window apart: the rule before issue 13).
+  std::string settle_rule = "means";
   double settle_max_time = 2.0;       ///< s: give up settling after this
   std::uint64_t seed = 1;
 };

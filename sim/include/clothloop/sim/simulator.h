@@ -49,10 +49,12 @@ std::unique_ptr<ClothSimulator> make_simulator(const Scene& scene, const ClothSt
 /// Called after every step while actions execute or the cloth settles (e.g. to record video).
 using StepObserver = std::function<void(const ClothSimulator&)>;
 
-/// Steps until, over a whole `settle_window`, every node's mean speed (its displacement over
-/// the window divided by the window) is below `settle_speed`, or until `settle_max_time` has
-/// passed. Positions are averaged over two consecutive steps, so a node flipping back and
-/// forth with the step in a tight contact does not keep the cloth from settling.
+/// Steps until every node's mean speed over a `settle_window` is below `settle_speed`, or until
+/// `settle_max_time` has passed. `settle_rule` says how the mean speed is measured: `means`
+/// (default) compares each node's mean position over the last window with its mean over the
+/// window before (so settling takes at least two windows, and jitter of any period up to the
+/// window does not count as motion); `pairs` compares means of two consecutive steps a window
+/// apart (the rule before issue 13; it filters only period-2 jitter). docs/simulation.md.
 struct SettleResult {
   bool settled = false;       ///< false: stopped by settle_max_time
   double duration_s = 0.0;    ///< simulated time spent
