@@ -6,3 +6,7 @@ foreach(module sim render perception)
     target_compile_definitions(${module}_bench PRIVATE CLOTHLOOP_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
   endif()
 endforeach()
+
+# The settle study (issue 13, docs/performance.md "Settling"): not a benchmark, a measurement.
+add_executable(settle_study settle_study.cpp)
+target_link_libraries(settle_study PRIVATE clothloop_app)
