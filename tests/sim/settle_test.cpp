@@ -55,7 +55,7 @@ TEST_P(SettleRule, ASlidingNodeIsNotSettled) {
   const Scene s = scene();
   const ClothState flat = flat_cloth(s, 0.0);
   const double v = 2 * s.sim.settle_speed;
-  ScriptedSimulator sim = scripted(s, [&](int i, double t) {
+  ScriptedSimulator sim = scripted(s, [&](int i, double t) -> Eigen::Vector3d {
     return flat.mesh.positions[size_t(i)] + (i == 17 ? Eigen::Vector3d(v * t, 0, 0) : Eigen::Vector3d::Zero());
   });
   const SettleResult r = settle(sim, s.sim);
@@ -69,7 +69,7 @@ TEST_P(SettleRule, ASlideUnderJitterIsNotSettled) {
   const Scene s = scene();
   const ClothState flat = flat_cloth(s, 0.0);
   const double v = 1.2 * s.sim.settle_speed, dt = s.sim.timestep;
-  ScriptedSimulator sim = scripted(s, [&](int i, double t) {
+  ScriptedSimulator sim = scripted(s, [&](int i, double t) -> Eigen::Vector3d {
     const long k = std::lround(t / dt);
     const double jitter = (k % 2 == 0 ? 3e-4 : -3e-4) * (i % 3 == 0);
     return flat.mesh.positions[size_t(i)] + Eigen::Vector3d(v * t, 0, jitter);
@@ -83,7 +83,7 @@ TEST_P(SettleRule, PeriodTwoJitterAtRestSettlesPromptly) {
   const Scene s = scene();
   const ClothState flat = flat_cloth(s, 0.0);
   const double dt = s.sim.timestep;
-  ScriptedSimulator sim = scripted(s, [&](int i, double t) {
+  ScriptedSimulator sim = scripted(s, [&](int i, double t) -> Eigen::Vector3d {
     const long k = std::lround(t / dt);
     return flat.mesh.positions[size_t(i)] + Eigen::Vector3d(0, 0, (k % 2 == 0 ? 4e-4 : -4e-4) * (i % 5 == 0));
   });
@@ -98,7 +98,7 @@ TEST_P(SettleRule, SettlesOnlyAfterTheSlideStops) {
   const Scene s = scene();
   const ClothState flat = flat_cloth(s, 0.0);
   const double v = 0.05, stop = 0.6, dt = s.sim.timestep;
-  ScriptedSimulator sim = scripted(s, [&](int i, double t) {
+  ScriptedSimulator sim = scripted(s, [&](int i, double t) -> Eigen::Vector3d {
     return flat.mesh.positions[size_t(i)] + Eigen::Vector3d(v * std::min(t, stop), 0, 0);
   });
   const SettleResult r = settle(sim, s.sim);
@@ -112,16 +112,16 @@ TEST_P(SettleRule, SettlesOnlyAfterTheSlideStops) {
 
 INSTANTIATE_TEST_SUITE_P(Rules, SettleRule, ::testing::Values("means", "pairs"));
 
-// Jitter of period 3 and 5 steps (seen in tight contacts of crumpled states) is motion to
-// `pairs` but not to `means`, which settles within two windows and a step.
+// Jitter of period 3 and 5 steps (tight contacts of crumpled states jitter by up to 3 mm a
+// step) is motion to `pairs` but not to `means`, which settles within two windows and a step.
 TEST(SettleMeans, LongerPeriodJitterAtRestSettles) {
   Scene s = default_scene();
   const ClothState flat = flat_cloth(s, 0.0);
   const double dt = s.sim.timestep;
-  auto path = [&](int i, double t) {
+  auto path = [&](int i, double t) -> Eigen::Vector3d {
     const long k = std::lround(t / dt);
     const double a = (i % 7 == 0) ? 8e-4 * std::sin(2 * M_PI * double(k) / 3.0)
-                   : (i % 7 == 1) ? 1e-3 * std::sin(2 * M_PI * double(k) / 5.0) : 0.0;
+                   : (i % 7 == 1) ? 2.5e-3 * std::sin(2 * M_PI * double(k) / 5.0) : 0.0;
     return flat.mesh.positions[size_t(i)] + Eigen::Vector3d(a, 0, 0.5 * a);
   };
   s.sim.settle_rule = "means";
