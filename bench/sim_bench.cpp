@@ -43,6 +43,20 @@ void BM_StepFlat40x40(benchmark::State& bench) {
 }
 BENCHMARK(BM_StepFlat40x40)->Unit(benchmark::kMillisecond)->Iterations(480);
 
+/// Cost as the cloth grows (docs/performance.md "Scaling"): N × N nodes on the default 0.5 m
+/// cloth, dropped from 1 cm so table contact and the self-collision passes run; the first
+/// 0.1 s (the fall) is set-up, then `Iterations` steps are timed.
+void BM_StepDroppedNxN(benchmark::State& bench) {
+  Scene scene = default_scene();
+  const int n = int(bench.range(0));
+  scene.cloth.resolution = {n, n};
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.01));
+  run_for(*sim, 0.1);
+  for (auto _ : bench) sim->step();
+  bench.counters["nodes"] = double(n) * n;
+}
+BENCHMARK(BM_StepDroppedNxN)->Unit(benchmark::kMillisecond)->Arg(20)->Arg(40)->Arg(80)->Arg(120)->Iterations(60);
+
 /// The paper's mass-spring backend (sim.backend: massspring) on the same crumpled state as
 /// BM_StepCrumpled40x40, so both backends are measured in one run (docs/massspring.md).
 Scene massspring_scene() {
