@@ -1,10 +1,10 @@
 # Analyses the output of build/bench/settle_study (issue 13, docs/performance.md "Settling"):
 # for each rest criterion, when it ends settling and how far the perceived flatness and coverage
-# then are from their values after the study's long settle. Reads /tmp/s13/study_{a,b}.csv.
-import csv, sys, collections
+# then are from their values after the study's long settle. Usage: python3 scripts/settle_study.py DIR (holding study_a.csv, study_b.csv).
+import csv, os, sys, collections
 steps = collections.defaultdict(list); perc = collections.defaultdict(list)
 for fn, off in (('study_a.csv', 0), ('study_b.csv', 10)):
-    for r in csv.DictReader(open('/tmp/s13/' + fn)):
+    for r in csv.DictReader(open(os.path.join(sys.argv[1] if len(sys.argv) > 1 else '.', fn))):
         if r.get("f") is None: continue
         key = (int(r['state']) + off, int(r['pull']))
         vals = [float(r[c]) for c in "abcdef"]
