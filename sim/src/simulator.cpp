@@ -94,10 +94,11 @@ SettleResult settle_pairs(ClothSimulator& sim, const SimParams& params, const St
 // settle_rule `means`: each node's mean position over the last `window` steps against its mean
 // over the `window` steps before, checked after every step. A node drifting at speed v shows
 // exactly v (the two means are one window apart in time); a node jittering in a tight contact
-// with any period up to the window (the contact layer and crossing guard make periods of 2 to
-// about 10 steps on crumpled states) averages out. Measured on 20 crumpled states after a
-// planner pull (docs/performance.md "Settling"): it ends settling about a third earlier than
-// `pairs`, with the same perceived flatness and coverage as after 3 s of settling.
+// with any period up to the window averages out (with the crossing guard, crumpled states
+// jitter with periods longer than two steps, which `pairs` counts as motion). Measured on 20
+// crumpled states after a planner pull (docs/performance.md "Settling"): 13 of 20 settled
+// within the 2 s limit against 7 with `pairs`, median 1.74 s against 2.0 s simulated, and the
+// perceived flatness and coverage as close to those after 3 s as with `pairs`.
 SettleResult settle_means(ClothSimulator& sim, const SimParams& params, const StepObserver& observer) {
   SettleResult result;
   const double dt = sim.timestep();
