@@ -11,3 +11,7 @@ endforeach()
 # program, not a Google Benchmark.
 add_executable(material_study material_study.cpp)
 target_link_libraries(material_study PRIVATE clothloop_sim)
+
+# The settle study (issue 13, docs/performance.md "Settling"): not a benchmark, a measurement.
+add_executable(settle_study settle_study.cpp)
+target_link_libraries(settle_study PRIVATE clothloop_app)
