@@ -17,6 +17,7 @@ option(CLOTHLOOP_TESTS "Build the GoogleTest suite" ON)
 option(CLOTHLOOP_BENCH "Build the Google Benchmark targets" ON)
 option(CLOTHLOOP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CLOTHLOOP_FUZZ "Build the libFuzzer targets (clang; implies the sanitizers)" OFF)
+option(CLOTHLOOP_PYTHON "Build the Python module clothloop (python/, docs/python.md) when pybind11 is found" ON)
 
 add_compile_options(-Wall -Wextra)
 if(CLOTHLOOP_SANITIZE OR CLOTHLOOP_FUZZ)
@@ -43,6 +44,30 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
+# The Python module is a shared object that links the static module libraries, so they are
+# compiled position-independent; -fno-semantic-interposition keeps GCC inlining across their
+# global functions as it does without -fPIC.
+# Not in sanitizer builds: an instrumented module cannot load into an uninstrumented interpreter.
+if(CLOTHLOOP_SANITIZE OR CLOTHLOOP_FUZZ)
+  set(CLOTHLOOP_PYTHON OFF)
+endif()
+if(CLOTHLOOP_PYTHON)
+  # Debian's interpreter, the one python3-numpy and python3-pytest are installed for, even when
+  # another python3 comes first on PATH (pass -DPython3_EXECUTABLE=... to choose another).
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development)
+  find_package(pybind11 CONFIG QUIET)
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    add_compile_options(-fno-semantic-interposition)
+  else()
+    message(STATUS "clothloop: pybind11 or the Python 3 headers not found, no Python module (scripts/setup.sh installs them)")
+    set(CLOTHLOOP_PYTHON OFF)
+  endif()
+endif()
+
 include(GNUInstallDirs)  # before the modules: their include paths name the install layout
 add_subdirectory(core)
 add_subdirectory(sim)
@@ -58,6 +83,9 @@ if(CLOTHLOOP_TESTS)
   enable_testing()
   include(GoogleTest)
   add_subdirectory(tests)
+endif()
+if(CLOTHLOOP_PYTHON)
+  add_subdirectory(python)  # after enable_testing(): it registers its pytest suite with CTest
 endif()
 if(CLOTHLOOP_TESTS OR CLOTHLOOP_FUZZ)
   add_subdirectory(fuzz)  # the fuzz corpora replayed as tests; the fuzzers with CLOTHLOOP_FUZZ

@@ -31,38 +31,6 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-/// What the camera saw and what perception made of it.
-struct Observation {
-  cv::Mat1f depth;                ///< what the sensor read (m), scene noise included
-  Perception perception;          ///< height map, wrinkles of the episode's method, flatness
-  double coverage_mesh = 0.0;     ///< ground truth from the simulated mesh
-};
-
-Observation observe(const ClothState& state, DepthCamera& depth_camera, const PerceptionOptions& perception_options,
-                    std::uint64_t noise_seed, double& render_s) {
-  Observation o;
-  const auto t0 = Clock::now();
-  o.depth = depth_camera.sense(state.mesh, noise_seed);
-  render_s = seconds_since(t0);
-  // The same perception as calibrate (scene_perception_options): the local flatness index
-  // always comes from the geometry-based analysis (paper §4.2), so every method is measured
-  // the same way; the clustering method plans on its own wrinkles.
-  o.perception = perceive(o.depth, depth_camera.camera(), perception_options);
-  o.coverage_mesh = coverage_from_mesh(state.mesh, perception_options.flat_area_m2);
-  return o;
-}
-
-std::optional<Action> plan(const Scene& scene, const EpisodeOptions& options, const Observation& o, int iteration) {
-  const HeightMap& map = o.perception.height_map;
-  switch (options.method) {
-    case PlannerMethod::random: return plan_random(map, scene.planner, scene.sim.seed * 1000003u + unsigned(iteration));
-    case PlannerMethod::corner: return plan_corner(map, scene.planner);
-    case PlannerMethod::geometry:
-    case PlannerMethod::clustering: break;
-  }
-  return plan_heuristic(map, o.perception.wrinkles, scene.planner, options.method);
-}
-
 /// The overlay of an observation: ranked wrinkle curves and the planned pull.
 Overlay make_overlay(const Observation& o, const std::optional<Action>& action, int iteration) {
   Overlay overlay;
@@ -127,14 +95,6 @@ class EpisodeVideo {
   cv::Mat3b overlay_;
 };
 
-/// The drag distance shortened so the gripper stops kWorkspaceMargin inside the table top: like
-/// a robot at a real table, the executor never pulls the cloth off it (the planner does not
-/// know the table's extent; it keeps the same margin inside the table the camera sees).
-double distance_on_table(const Table& table, const Eigen::Vector2d& from, const Eigen::Vector2d& direction,
-                         double distance) {
-  return table.distance_inside({from.x(), from.y(), 0.0}, {direction.x(), direction.y(), 0.0}, distance);
-}
-
 std::string iteration_name(const char* stem, int iteration, const char* extension) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, "%s_%03d%s", stem, iteration, extension);
@@ -159,7 +119,7 @@ class EpisodeRun {
   Observation observe(int iteration, EpisodeRecord& record) {
     const auto t = Clock::now();
     Observation o = app::observe(sim_->state(), depth_camera_, perception_options_,
-                                 scene_.sim.seed * 7919u + unsigned(iteration), record.wall_s.render);
+                                 sensor_noise_seed(scene_.sim.seed, iteration), record.wall_s.render);
     record.wall_s.perceive = seconds_since(t) - record.wall_s.render;
     record.iteration = iteration;
     record.flatness = o.perception.flatness;
@@ -173,12 +133,10 @@ class EpisodeRun {
   /// planner's pull. Sets `halt_reason` when there is none.
   std::optional<Action> decide(const Observation& o, int iteration, EpisodeRecord& record, std::string& halt_reason) {
     const auto t = Clock::now();
-    const FlatnessValue& global = o.perception.flatness.global;
-    const auto& target = scene_.planner.halt_global_flatness;
     std::optional<Action> action;
-    if (target && global.normalised && *global.normalised >= *target) halt_reason = "target reached";
+    if (target_reached(scene_, o.perception.flatness)) halt_reason = "target reached";
     else if (iteration >= scene_.planner.max_iterations) halt_reason = "max iterations";
-    else if (!(action = plan(scene_, options_, o, iteration))) halt_reason = "no wrinkle";
+    else if (!(action = plan_action(scene_, options_.method, o.perception, iteration))) halt_reason = "no wrinkle";
     record.wall_s.plan = seconds_since(t);
     if (action) record.action = LoggedAction{*action, scene_.planner.mode};
     return action;
@@ -205,7 +163,8 @@ class EpisodeRun {
     const double time_before = sim_->time();
     try {
       auto t = Clock::now();
-      pull(action, record);
+      const std::optional<double> dragged = execute_pull(*sim_, scene_, action, record_frame_);
+      if (dragged) record.drag_distance_m = *dragged;
       record.wall_s.execute = seconds_since(t);
       t = Clock::now();
       record.settled = settle(*sim_, scene_.sim, record_frame_).settled;
@@ -251,21 +210,6 @@ class EpisodeRun {
     };
   }
 
-  /// The pull as the scene's mode executes it (paper §3.4: a force; or a kinematic drag).
-  void pull(const Action& action, EpisodeRecord& record) {
-    const double thickness = scene_.cloth.thickness;
-    if (scene_.planner.mode == PullMode::force) {
-      const Eigen::Vector3d force(action.force * action.direction.x(), action.force * action.direction.y(), 0);
-      execute_force(*sim_, scene_.gripper, thickness, action.grasp_xy, force, scene_.gripper.force_duration,
-                    record_frame_);
-    } else {
-      const double distance = distance_on_table(scene_.table, action.grasp_xy, action.direction, action.distance);
-      record.drag_distance_m = distance;
-      execute_drag(*sim_, scene_.gripper, thickness, action.grasp_xy, scene_.gripper.lift_height,
-                   distance * action.direction, record_frame_);
-    }
-  }
-
   double sim_time() const { return failed_at_time_ >= 0 ? failed_at_time_ : sim_->time(); }
 
   static void print_progress(const EpisodeRecord& r, const std::string& halt_reason) {
@@ -288,6 +232,57 @@ class EpisodeRun {
 };
 
 }  // namespace
+
+Observation observe(const ClothState& state, DepthCamera& depth_camera, const PerceptionOptions& perception_options,
+                    std::uint64_t noise_seed, double& render_s) {
+  Observation o;
+  const auto t0 = Clock::now();
+  o.depth = depth_camera.sense(state.mesh, noise_seed);
+  render_s = seconds_since(t0);
+  // The same perception as calibrate (scene_perception_options): the local flatness index
+  // always comes from the geometry-based analysis (paper §4.2), so every method is measured
+  // the same way; the clustering method plans on its own wrinkles.
+  o.perception = perceive(o.depth, depth_camera.camera(), perception_options);
+  o.coverage_mesh = coverage_from_mesh(state.mesh, perception_options.flat_area_m2);
+  return o;
+}
+
+std::optional<Action> plan_action(const Scene& scene, PlannerMethod method, const Perception& perception,
+                                  int iteration) {
+  const HeightMap& map = perception.height_map;
+  switch (method) {
+    case PlannerMethod::random: return plan_random(map, scene.planner, scene.sim.seed * 1000003u + unsigned(iteration));
+    case PlannerMethod::corner: return plan_corner(map, scene.planner);
+    case PlannerMethod::geometry:
+    case PlannerMethod::clustering: break;
+  }
+  return plan_heuristic(map, perception.wrinkles, scene.planner, method);
+}
+
+bool target_reached(const Scene& scene, const Flatness& flatness) {
+  const FlatnessValue& global = flatness.global;
+  const auto& target = scene.planner.halt_global_flatness;
+  return target && global.normalised && *global.normalised >= *target;
+}
+
+std::optional<double> execute_pull(ClothSimulator& sim, const Scene& scene, const Action& action,
+                                   const StepObserver& observer) {
+  const double thickness = scene.cloth.thickness;
+  if (scene.planner.mode == PullMode::force) {
+    const Eigen::Vector3d force(action.force * action.direction.x(), action.force * action.direction.y(), 0);
+    execute_force(sim, scene.gripper, thickness, action.grasp_xy, force, scene.gripper.force_duration, observer);
+    return std::nullopt;
+  }
+  // The drag shortened so the gripper stops kWorkspaceMargin inside the table top: like a robot
+  // at a real table, the executor never pulls the cloth off it (the planner does not know the
+  // table's extent; it keeps the same margin inside the table the camera sees).
+  const Eigen::Vector2d& from = action.grasp_xy;
+  const double distance = Table(scene.table).distance_inside({from.x(), from.y(), 0.0},
+                                                             {action.direction.x(), action.direction.y(), 0.0},
+                                                             action.distance);
+  execute_drag(sim, scene.gripper, thickness, from, scene.gripper.lift_height, distance * action.direction, observer);
+  return distance;
+}
 
 EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const EpisodeOptions& options) {
   const auto start = Clock::now();

@@ -7,10 +7,14 @@
 #include <string>
 #include <vector>
 
+#include "app/depth_camera.h"
 #include "app/episode_log.h"
 #include "clothloop/core/scene.h"
 #include "clothloop/perception/calibration.h"
+#include "clothloop/perception/perceive.h"
+#include "clothloop/planner/planner.h"
 #include "clothloop/sim/cloth_state.h"
+#include "clothloop/sim/simulator.h"
 
 namespace clothloop::app {
 
@@ -31,6 +35,43 @@ struct EpisodeResult {
   double wall_s = 0.0;
   double sim_time_s = 0.0;
 };
+
+// The stages of one iteration, public so that other drivers of the loop (the Python module,
+// python/) run exactly what run_episode runs instead of assembling the pipeline again.
+
+/// What the camera saw and what perception made of it.
+struct Observation {
+  cv::Mat1f depth;                ///< what the sensor read (m, NaN = no reading), scene noise included
+  Perception perception;          ///< height map, wrinkles of the episode's method, flatness
+  double coverage_mesh = 0.0;     ///< ground truth from the simulated mesh (ratio to the flat area)
+};
+
+/// The sensor-noise seed of an episode's iteration: every iteration draws its own noise, and
+/// the same (scene seed, iteration) always the same.
+inline std::uint64_t sensor_noise_seed(std::uint64_t scene_seed, int iteration) {
+  return scene_seed * 7919u + unsigned(iteration);
+}
+
+/// Renders `state` with the scene's sensor (DepthCamera::sense, noise drawn with `noise_seed`)
+/// and perceives it with `perception_options`. `render_s` receives the wall time of the render.
+Observation observe(const ClothState& state, DepthCamera& depth_camera, const PerceptionOptions& perception_options,
+                    std::uint64_t noise_seed, double& render_s);
+
+/// The pull `method` plans on `perception` at `iteration` (random: seeded by the scene seed and
+/// the iteration); nothing when there is nothing to pull (no wrinkle, no cloth).
+std::optional<Action> plan_action(const Scene& scene, PlannerMethod method, const Perception& perception,
+                                  int iteration);
+
+/// The scene's halting rule on flatness: normalised global flatness ≥ planner.halt_global_flatness
+/// (false when that is unset or the flatness is not normalised).
+bool target_reached(const Scene& scene, const Flatness& flatness);
+
+/// Executes `action` as the scene's planner.mode says (drag: the distance shortened to stop
+/// kWorkspaceMargin inside the table top; force: action.force for gripper.force_duration). Does
+/// not settle. Returns the drag distance executed (m), nothing for a force. Throws
+/// SimulationError if the cloth blew up.
+std::optional<double> execute_pull(ClothSimulator& sim, const Scene& scene, const Action& action,
+                                   const StepObserver& observer = {});
 
 /// Runs the loop render → perceive → flatness → halt? → plan → execute → settle from `initial`
 /// and writes log.jsonl (rewritten atomically after every iteration), final.ply,

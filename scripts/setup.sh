@@ -10,7 +10,8 @@ build_dir=${1:-build}
 packages=(cmake g++ make pkg-config
           libbullet-dev libeigen3-dev libopencv-dev libosmesa6-dev libyaml-cpp-dev
           nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
-          libgtest-dev googletest libbenchmark-dev gnuplot-nox libqhull-dev)
+          libgtest-dev googletest libbenchmark-dev gnuplot-nox libqhull-dev
+          pybind11-dev python3-dev python3-numpy python3-pytest)  # the last four: the Python module
 fuzz=${CLOTHLOOP_FUZZ:-OFF}
 [ "$fuzz" = ON ] && packages+=(clang libclang-rt-14-dev)
 # With CLOTHLOOP_SLURM=ON (scripts/test.sh sets it) also Slurm and munge, for the `slurm` test's
