@@ -38,7 +38,7 @@ def test_reset_and_step_follow_the_gymnasium_contract(env):
     assert isinstance(info["wrinkles"], list)
     for rank, w in enumerate(info["wrinkles"], start=1):
         assert w["rank"] == rank and {"score", "centre_px", "centre_m", "length_mm"} <= set(w)
-    assert info["sim_time_s"] > 0 and info["steps"] == 0
+    assert info["sim_time_s"] == 0.0 and info["steps"] == 0  # a fresh simulator, as an episode starts
 
     low, high = env.action_low, env.action_high
     assert low.shape == high.shape == (5,) and np.all(low < high)

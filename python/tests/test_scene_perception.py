@@ -2,6 +2,7 @@
 against the command line it reproduces."""
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -12,6 +13,11 @@ import clothloop
 from conftest import PROGRAM, SMALL, SOURCE_DIR
 
 REAL = SOURCE_DIR / "tests" / "data" / "real"
+
+
+def after_location(message):
+    """An input error's message without its "file:line: " location."""
+    return re.sub(r"^.*?:\d+: ", "", message)
 
 
 def run_program(*args):
@@ -56,9 +62,9 @@ def test_bad_overrides_raise_the_command_lines_message(tmp_path, overrides, yaml
     path.write_text(yaml_text)
     run = run_program("crumple", "--scene", path, "--out", tmp_path / "x.ply")
     assert run.returncode == 2
-    cli_tail = run.stderr.strip().splitlines()[-1].split(": ", 2)[-1]
-    py_tail = python_message.split(": ", 1)[-1]
-    assert cli_tail in python_message and expected in cli_tail, (run.stderr, python_message, py_tail)
+    cli_message = run.stderr.strip().splitlines()[-1]
+    assert after_location(cli_message) == after_location(python_message), (cli_message, python_message)
+    assert python_message.startswith("<default scene> with overrides:")
 
 
 @pytest.mark.parametrize("name", ["cloD00023.png", "cloD02321.png"])
