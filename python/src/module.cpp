@@ -100,6 +100,19 @@ py::object range_to_python(const std::optional<CalibrationRange>& range) {
   return d;
 }
 
+/// The calibration as calibration JSON text (parse_calibration reads it back), for pickling.
+std::string calibration_text(const Calibration& c) {
+  nlohmann::json j = nlohmann::json::object();
+  auto range = [&](const char* key, const std::optional<CalibrationRange>& r) {
+    if (r) j[key] = {{"min", r->min}, {"max", r->max}};
+  };
+  range("global", c.global);
+  range("local", c.local);
+  range("coverage", c.coverage);
+  if (c.flat_area_m2) j["flat_area_m2"] = *c.flat_area_m2;
+  return j.dump();
+}
+
 PlannerMethod method_named(const std::string& name) { return parse_choice<PlannerMethod>(name, "method"); }
 
 /// The scene argument of perceive() and plan(): a Scene, or None for the default scene.
@@ -111,10 +124,10 @@ PyScene scene_argument(const py::object& scene) {
 }  // namespace
 }  // namespace clothloop::python
 
-PYBIND11_MODULE(clothloop, m) {
+PYBIND11_MODULE(_clothloop, m) {
   using namespace clothloop;
   using namespace clothloop::python;
-  m.doc() = "clothloop: simulated robotic cloth flattening (docs/python.md)";
+  m.doc() = "clothloop's compiled core; import clothloop (docs/python.md)";
 
   // InputError is a ValueError (bad input from the caller); SimulationError a RuntimeError.
   py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
@@ -156,6 +169,15 @@ PYBIND11_MODULE(clothloop, m) {
         for (int i = 0; i < 9; ++i) v(i / 3, i % 3) = values[i];
         return k;
       }, "3×3 matrix K (px)")
+      .def(py::pickle(
+          [](const Camera& c) { return py::make_tuple(c.width, c.height, c.fx, c.fy, c.cx, c.cy, pose_to_numpy(c.camera_to_world)); },
+          [](const py::tuple& t) {
+            Camera c;
+            c.width = t[0].cast<int>(), c.height = t[1].cast<int>();
+            c.fx = t[2].cast<double>(), c.fy = t[3].cast<double>(), c.cx = t[4].cast<double>(), c.cy = t[5].cast<double>();
+            c.camera_to_world = pose_from_numpy(t[6]);
+            return c;
+          }))
       .def("__repr__", [](const Camera& c) {
         return "Camera(" + std::to_string(c.width) + "×" + std::to_string(c.height) + ", fx=" + std::to_string(c.fx) +
                ", fy=" + std::to_string(c.fy) + ")";
@@ -191,6 +213,15 @@ PYBIND11_MODULE(clothloop, m) {
         d["flat_area_m2"] = s.calibration.flat_area_m2 ? py::object(py::float_(*s.calibration.flat_area_m2)) : py::none();
         return d;
       })
+      .def(py::pickle(  // for VectorEnv's worker processes: the text, its name, the calibration
+          [](const PyScene& s) { return py::make_tuple(s.yaml, s.scene.source, calibration_text(s.calibration)); },
+          [](const py::tuple& t) {
+            PyScene s;
+            s.yaml = t[0].cast<std::string>();
+            s.scene = parse_scene(s.yaml, t[1].cast<std::string>());
+            s.calibration = parse_calibration(t[2].cast<std::string>(), "<pickled calibration>");
+            return s;
+          }))
       .def("__repr__", [](const PyScene& s) { return "Scene('" + s.scene.source + "')"; });
 
   py::class_<PyClothState>(m, "ClothState", "The exact state of a simulated cloth (world frame, m, m/s, kg).")

@@ -200,3 +200,50 @@ def test_render_and_video(env, tmp_path):
     env.step(pull_towards_outside(info))
     env.stop_video()
     assert path.stat().st_size > 1000
+
+
+def test_a_restored_state_continues_as_the_running_simulator(env):
+    # set_state makes the simulator afresh; from a state just taken that changes nothing, so a
+    # planner may branch from any point of an episode and replay the episode itself.
+    _, info = env.reset(seed=4)
+    action = pull_towards_outside(info)
+    state = env.get_state()
+    running = env.step(action)
+    env.set_state(state)
+    restored = env.step(action)
+    for key in running[0]:
+        assert np.array_equal(running[0][key], restored[0][key])
+
+
+def test_resets_do_not_leak(env):
+    def resident_mb():
+        with open("/proc/self/statm") as statm:
+            return int(statm.read().split()[1]) * 4096 / 1e6
+
+    for seed in range(20):  # warm up allocator pools and caches
+        env.reset(seed=seed, options={"drops": 0})
+    before = resident_mb()
+    for seed in range(200):
+        env.reset(seed=seed, options={"drops": 0})
+    assert resident_mb() - before < 5.0
+
+
+def test_vector_env_equals_sequential_envs(small_scene):
+    actions = [np.array([0.05, 0.0, 1.0, 0.0, 0.04]), np.array([-0.05, 0.02, 0.0, -1.0, 0.03])]
+    vector = clothloop.VectorEnv(2, small_scene, max_steps=3)
+    try:
+        obs, infos = vector.reset(seed=21)
+        assert obs["depth"].shape == (2, 120, 160) and len(infos) == 2
+        step = vector.step(actions)
+    finally:
+        vector.close()
+    for i in range(2):
+        env = clothloop.FlattenEnv(small_scene, max_steps=3)
+        single_obs, _ = env.reset(seed=21 + i)
+        assert np.array_equal(obs["depth"][i], single_obs["depth"])
+        single = env.step(actions[i])
+        for key in single[0]:
+            assert np.array_equal(step[0][key][i], single[0][key])
+        assert step[1][i] == single[1] and step[4][i]["flatness"] == single[4]["flatness"]
+    with pytest.raises(ValueError, match="seeds"):
+        clothloop.VectorEnv(1, small_scene).reset(seed=[1, 2])
