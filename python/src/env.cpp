@@ -1,6 +1,7 @@
 #include "env.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "app/scene_camera.h"
@@ -11,6 +12,9 @@
 
 namespace clothloop::python {
 namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 RewardIndex parse_reward(const std::string& name) {
   if (name == "coverage") return RewardIndex::coverage;
@@ -105,6 +109,7 @@ py::tuple FlattenEnv::reset(std::optional<std::uint64_t> seed, const py::object&
   needs_reset_ = true;
   {
     py::gil_scoped_release released;
+    const auto start = Clock::now();
     if (!given) {
       // As `clothloop run` makes its start state: the flat cloth crumpled by its own simulator,
       // then a fresh simulator from the crumpled state.
@@ -119,6 +124,7 @@ py::tuple FlattenEnv::reset(std::optional<std::uint64_t> seed, const py::object&
     settled_ = true;
     drag_distance_m_.reset();
     look();
+    core_wall_s_ = seconds_since(start);
   }
   needs_reset_ = false;
   return py::make_tuple(observation(), info());
@@ -130,6 +136,7 @@ py::tuple FlattenEnv::step(const py::object& action) {
   const double before = reward_value(obs_.perception.flatness);
   try {
     py::gil_scoped_release released;
+    const auto start = Clock::now();
     StepObserver frame;
     if (video_)
       frame = [this](const ClothSimulator& s) {
@@ -142,6 +149,7 @@ py::tuple FlattenEnv::step(const py::object& action) {
     settled_ = settle(*sim_, episode_scene_.sim, frame).settled;
     ++steps_;
     look();
+    core_wall_s_ = seconds_since(start);
   } catch (const SimulationError&) {
     // The simulator is in an unphysical state: nothing more until reset() or set_state().
     needs_reset_ = true;
@@ -163,9 +171,11 @@ py::tuple FlattenEnv::set_state(const PyClothState& state) {
   if (!sim_) throw InputError("set_state: call reset() first (the episode's seed comes from it)");
   {
     py::gil_scoped_release released;
+    const auto start = Clock::now();
     sim_ = make_simulator(episode_scene_, state.state);
     time_offset_s_ = state.time_s;
     look();
+    core_wall_s_ = seconds_since(start);
   }
   needs_reset_ = false;
   return py::make_tuple(observation(), info());
@@ -241,6 +251,7 @@ py::dict FlattenEnv::info() const {
   info["seed"] = episode_scene_.sim.seed;
   info["drag_distance_m"] = drag_distance_m_ ? py::object(py::float_(*drag_distance_m_)) : py::object(py::none());
   info["perception"] = perception();
+  info["core_wall_s"] = core_wall_s_;
   return info;
 }
 

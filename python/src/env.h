@@ -77,6 +77,7 @@ class FlattenEnv {
   bool settled_ = true;
   std::optional<double> drag_distance_m_;
   bool needs_reset_ = true;
+  double core_wall_s_ = 0.0;  ///< wall time of the last reset/step/set_state inside C++, without the GIL (s)
   std::unique_ptr<Video> video_;
 };
 

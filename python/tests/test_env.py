@@ -235,6 +235,8 @@ def test_vector_env_equals_sequential_envs(small_scene):
         obs, infos = vector.reset(seed=21)
         assert obs["depth"].shape == (2, 120, 160) and len(infos) == 2
         step = vector.step(actions)
+        with pytest.raises(clothloop.InputError, match="off the table"):  # raised in a worker
+            vector.step([actions[0], np.array([9.0, 0.0, 1.0, 0.0, 0.04])])
     finally:
         vector.close()
     for i in range(2):
