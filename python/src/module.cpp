@@ -84,7 +84,10 @@ PyScene with_overrides(const PyScene& base, const py::dict& overrides) {
   out << root;
   PyScene scene;
   scene.yaml = std::string(out.c_str()) + "\n";
-  scene.scene = parse_scene(scene.yaml, base.scene.source + " with overrides");
+  const std::string suffix = " with overrides";
+  const std::string& source = base.scene.source;
+  const bool already = source.size() >= suffix.size() && source.compare(source.size() - suffix.size(), suffix.size(), suffix) == 0;
+  scene.scene = parse_scene(scene.yaml, already ? source : source + suffix);
   scene.calibration = base.calibration;
   // The calibration's flat area is the base cloth's; coverage of a resized cloth is relative to
   // its own size (scene_perception_options falls back to cloth.size).

@@ -249,3 +249,16 @@ def test_vector_env_equals_sequential_envs(small_scene):
         assert step[1][i] == single[1] and step[4][i]["flatness"] == single[4]["flatness"]
     with pytest.raises(ValueError, match="seeds"):
         clothloop.VectorEnv(1, small_scene).reset(seed=[1, 2])
+
+
+def test_a_blown_up_cloth_raises_simulation_error_and_reset_recovers(small_scene):
+    # A 1000 N push on a 5 mm grasp of a 0.1 kg cloth blows it up at once (the simulator's own check).
+    scene = small_scene.with_overrides({"planner": {"mode": "force", "force_max": 1000}, "gripper.radius": 0.005})
+    env = clothloop.FlattenEnv(scene)
+    env.reset(seed=1, options={"drops": 0})
+    with pytest.raises(clothloop.SimulationError):
+        env.step({"grasp_xy": (0.0, 0.0), "direction": (0, 1), "distance": 0.05, "force": 1000.0})
+    with pytest.raises(ValueError, match="reset"):
+        env.step({"grasp_xy": (0.0, 0.0), "direction": (0, 1), "distance": 0.05})
+    _, info = env.reset(seed=1, options={"drops": 0})
+    assert info["steps"] == 0 and info["flatness"]["coverage"]["raw"] == pytest.approx(1.0, abs=0.03)
