@@ -127,6 +127,8 @@ def test_python_loop_reproduces_clothloop_flatten(tmp_path, small_scene):
             break
         obs, reward, terminated, truncated, info = env.step(action)
         history.append(info["flatness"])
+        if terminated:
+            break
     env.get_state().save(tmp_path / "python_final.ply")
 
     run = run_program("flatten", "--scene", scene_path, "--state", tmp_path / "start.ply",
