@@ -32,7 +32,7 @@ double seconds_since(Clock::time_point start) {
 }
 
 /// The overlay of an observation: ranked wrinkle curves and the planned pull.
-Overlay make_overlay(const Observation& o, const std::optional<Action>& action, int iteration) {
+Overlay make_overlay(const EpisodeObservation& o, const std::optional<Action>& action, int iteration) {
   Overlay overlay;
   const std::vector<Wrinkle>& wrinkles = o.perception.wrinkles;
   for (size_t k = 0; k < wrinkles.size() && k < 10; ++k) {
@@ -57,7 +57,7 @@ Overlay make_overlay(const Observation& o, const std::optional<Action>& action, 
 }
 
 /// The overlay on the perceived heights, coloured on the video's fixed height scale.
-cv::Mat3b overlay_image(const Observation& o, const Overlay& overlay) {
+cv::Mat3b overlay_image(const EpisodeObservation& o, const Overlay& overlay) {
   cv::Mat3b image = height_colour_map(o.perception.height_map.height_mm);
   draw_overlay(image, overlay);
   return image;
@@ -116,9 +116,9 @@ class EpisodeRun {
   }
 
   /// Render and perceive the current state.
-  Observation observe(int iteration, EpisodeRecord& record) {
+  EpisodeObservation observe(int iteration, EpisodeRecord& record) {
     const auto t = Clock::now();
-    Observation o = app::observe(sim_->state(), depth_camera_, perception_options_,
+    EpisodeObservation o = app::observe(sim_->state(), depth_camera_, perception_options_,
                                  sensor_noise_seed(scene_.sim.seed, iteration), record.wall_s.render);
     record.wall_s.perceive = seconds_since(t) - record.wall_s.render;
     record.iteration = iteration;
@@ -131,7 +131,8 @@ class EpisodeRun {
 
   /// Halting (paper §3.1): flat enough, out of iterations, or nothing left to flatten; else the
   /// planner's pull. Sets `halt_reason` when there is none.
-  std::optional<Action> decide(const Observation& o, int iteration, EpisodeRecord& record, std::string& halt_reason) {
+  std::optional<Action> decide(const EpisodeObservation& o, int iteration, EpisodeRecord& record,
+                               std::string& halt_reason) {
     const auto t = Clock::now();
     std::optional<Action> action;
     if (target_reached(scene_, o.perception.flatness)) halt_reason = "target reached";
@@ -143,7 +144,7 @@ class EpisodeRun {
   }
 
   /// The iteration's images and, in the video, the planned pull held for half a second.
-  void show(const Observation& o, const std::optional<Action>& action, int iteration) {
+  void show(const EpisodeObservation& o, const std::optional<Action>& action, int iteration) {
     const Overlay overlay = make_overlay(o, action, iteration);
     if (options_.iteration_images) {
       write_depth_image(options_.out_dir / iteration_name("depth", iteration, ".png"), o.depth);
@@ -233,9 +234,9 @@ class EpisodeRun {
 
 }  // namespace
 
-Observation observe(const ClothState& state, DepthCamera& depth_camera, const PerceptionOptions& perception_options,
-                    std::uint64_t noise_seed, double& render_s) {
-  Observation o;
+EpisodeObservation observe(const ClothState& state, DepthCamera& depth_camera,
+                           const PerceptionOptions& perception_options, std::uint64_t noise_seed, double& render_s) {
+  EpisodeObservation o;
   const auto t0 = Clock::now();
   o.depth = depth_camera.sense(state.mesh, noise_seed);
   render_s = seconds_since(t0);
@@ -292,7 +293,7 @@ EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const E
   EpisodeResult result;
   for (int iteration = 0;; ++iteration) {
     EpisodeRecord record;
-    const Observation o = run.observe(iteration, record);
+    const EpisodeObservation o = run.observe(iteration, record);
     const std::optional<Action> action = run.decide(o, iteration, record, result.halt_reason);
     run.show(o, action, iteration);
     const bool pulled = action && run.execute(*action, record, result);

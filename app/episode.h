@@ -40,7 +40,7 @@ struct EpisodeResult {
 // python/) run exactly what run_episode runs instead of assembling the pipeline again.
 
 /// What the camera saw and what perception made of it.
-struct Observation {
+struct EpisodeObservation {
   cv::Mat1f depth;                ///< what the sensor read (m, NaN = no reading), scene noise included
   Perception perception;          ///< height map, wrinkles of the episode's method, flatness
   double coverage_mesh = 0.0;     ///< ground truth from the simulated mesh (ratio to the flat area)
@@ -54,8 +54,8 @@ inline std::uint64_t sensor_noise_seed(std::uint64_t scene_seed, int iteration) 
 
 /// Renders `state` with the scene's sensor (DepthCamera::sense, noise drawn with `noise_seed`)
 /// and perceives it with `perception_options`. `render_s` receives the wall time of the render.
-Observation observe(const ClothState& state, DepthCamera& depth_camera, const PerceptionOptions& perception_options,
-                    std::uint64_t noise_seed, double& render_s);
+EpisodeObservation observe(const ClothState& state, DepthCamera& depth_camera,
+                           const PerceptionOptions& perception_options, std::uint64_t noise_seed, double& render_s);
 
 /// The pull `method` plans on `perception` at `iteration` (random: seeded by the scene seed and
 /// the iteration); nothing when there is nothing to pull (no wrinkle, no cloth).

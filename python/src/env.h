@@ -71,7 +71,7 @@ class FlattenEnv {
   std::unique_ptr<ClothSimulator> sim_;
   double time_offset_s_ = 0.0;  ///< simulated time of the state the simulator was made from
   std::optional<std::uint64_t> last_seed_;
-  app::Observation obs_;
+  app::EpisodeObservation obs_;
   cv::Mat3b rgb_;
   int steps_ = 0;
   bool settled_ = true;
