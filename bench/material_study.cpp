@@ -12,6 +12,7 @@
 #include "clothloop/core/fabric.h"
 #include "clothloop/core/scene.h"
 #include "clothloop/sim/cloth_state.h"
+#include "clothloop/sim/drape.h"
 #include "clothloop/sim/simulator.h"
 #include "clothloop/sim/state_report.h"
 
@@ -23,10 +24,8 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-/// A 0.3 m square cloth of the preset's weight, flat 1 mm above a 0.18 m square table
-/// (Cusick's 30 cm disc on an 18 cm pedestal, squared), settled with self-collision.
+/// The preset's fabric at its typical weight draped over a 0.18 m table (run_drape).
 int drape(const std::string& preset_name, int nodes, const std::string& backend, const char* out) {
-  constexpr double kClothSide = 0.3, kTableSide = 0.18;
   const FabricPreset* preset = find_fabric_preset(preset_name);
   if (!preset) {
     std::fprintf(stderr, "unknown preset '%s'\n", preset_name.c_str());
@@ -36,21 +35,15 @@ int drape(const std::string& preset_name, int nodes, const std::string& backend,
   scene.sim.backend = backend;
   scene.cloth.material = preset_name;
   scene.cloth.fabric = preset->material;
-  scene.cloth.size = {kClothSide, kClothSide};
-  scene.cloth.resolution = {nodes, nodes};
-  scene.cloth.mass = preset->areal_density * kClothSide * kClothSide;
-  scene.table.size = {kTableSide, kTableSide};
-  scene.sim.settle_max_time = 5.0;
+  scene.cloth.mass = preset->areal_density * scene.cloth.size[0] * scene.cloth.size[1];
+  DrapeSetup setup;
+  setup.nodes = nodes;
   const auto start = std::chrono::steady_clock::now();
-  auto sim = make_simulator(scene, flat_cloth(scene, 0.001));
-  const SettleResult settled = settle(*sim, scene.sim);
-  const ClothState s = sim->state();
-  const double table = kTableSide * kTableSide, cloth = kClothSide * kClothSide;
+  const DrapeResult d = run_drape(scene, setup);
   std::printf("drape %s %s %dx%d: DC %.4f, largest strain %.1f %%, %s after %.2f s (%.1f s wall)\n",
-              preset_name.c_str(), backend.c_str(), nodes, nodes, (projected_area(s) - table) / (cloth - table),
-              100 * max_structural_strain(s), settled.settled ? "settled" : "NOT settled", settled.duration_s,
-              seconds_since(start));
-  if (out) save_state(out, s);
+              preset_name.c_str(), backend.c_str(), nodes, nodes, d.coefficient, 100 * d.max_strain,
+              d.settled ? "settled" : "NOT settled", d.settle_time, seconds_since(start));
+  if (out) save_state(out, d.state);
   return 0;
 }
 

@@ -4,6 +4,7 @@ add_library(clothloop_sim
   src/bending.cpp
   src/bullet_simulator.cpp
   src/cantilever.cpp
+  src/drape.cpp
   src/cloth_links.cpp
   src/cloth_state.cpp
   src/constraints.cpp

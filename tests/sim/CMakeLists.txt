@@ -10,6 +10,11 @@ target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)  # i
 clothloop_test(sim_crumple_tests
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/crumple/crumple_integrity_test.cpp
   LIBS clothloop_sim)
+# The ten-drop crumple: about five minutes, label long (not in scripts/test.sh or CI).
+clothloop_test(sim_crumple_long_tests
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/crumple/crumple_long_test.cpp
+  LIBS clothloop_sim
+  LABELS long)
 
 # Whole cloths draped over a small table: a minute of simulation, not in the sanitizer subset
 # (tests/sim/drape).

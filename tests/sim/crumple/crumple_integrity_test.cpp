@@ -22,11 +22,6 @@ TEST(CrumpleIntegrity, ThreeDropsLeaveNoIntersectingTriangles) {
   }
 }
 
-TEST(CrumpleIntegrity, TenDropsLeaveNoIntersectingTriangles) {
-  const StateReport r = crumple_and_inspect(default_scene(), 10, 3);
-  EXPECT_EQ(r.intersecting_triangle_pairs, 0);
-}
-
 TEST(CrumpleIntegrity, MassSpringThreeDropsLeaveNoIntersectingTriangles) {
   Scene scene = default_scene();
   scene.sim.backend = "massspring";

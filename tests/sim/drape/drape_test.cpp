@@ -9,7 +9,7 @@
 
 #include "clothloop/core/fabric.h"
 #include "clothloop/core/scene.h"
-#include "clothloop/sim/simulator.h"
+#include "clothloop/sim/drape.h"
 #include "clothloop/sim/state_report.h"
 
 namespace clothloop {
@@ -26,40 +26,20 @@ TEST(ProjectedArea, FlatClothCoversItsOwnAreaAndAFoldedOneHalf) {
   EXPECT_NEAR(projected_area(folded), area / 2, 0.02 * area);
 }
 
-/// Cusick's drape tester holds a 30 cm disc on an 18 cm pedestal; here a 0.3 m square cloth of
-/// the preset's weight lies centred on a 0.18 m square table, starting flat 1 mm above it.
-constexpr double kClothSide = 0.3, kTableSide = 0.18;
-
-struct Drape {
-  double coefficient = 0;  ///< (projected area − table area) / (cloth area − table area)
-  double max_strain = 0;
-  bool settled = false;
-};
-
-Drape drape(const std::string& preset_name, int nodes) {
+/// The preset's fabric at its typical weight, draped over the 0.18 m table at 30 × 30 nodes.
+DrapeResult drape(const std::string& preset_name) {
   const FabricPreset* preset = find_fabric_preset(preset_name);
   Scene scene = default_scene();
   scene.cloth.material = preset_name;
   scene.cloth.fabric = preset->material;
-  scene.cloth.size = {kClothSide, kClothSide};
-  scene.cloth.resolution = {nodes, nodes};
-  scene.cloth.mass = preset->areal_density * kClothSide * kClothSide;
-  scene.table.size = {kTableSide, kTableSide};
-  scene.sim.settle_max_time = 5.0;
-  auto sim = make_simulator(scene, flat_cloth(scene, 0.001));
-  Drape d;
-  d.settled = settle(*sim, scene.sim).settled;
-  const ClothState s = sim->state();
-  const double table = kTableSide * kTableSide, cloth = kClothSide * kClothSide;
-  d.coefficient = (projected_area(s) - table) / (cloth - table);
-  d.max_strain = max_structural_strain(s);
-  return d;
+  scene.cloth.mass = preset->areal_density * scene.cloth.size[0] * scene.cloth.size[1];
+  return run_drape(scene, DrapeSetup{});
 }
 
 TEST(Drape, DenimDrapesLessThanCottonAndTheCornersHoldTheirLinks) {
   // 30 × 30 nodes on Bullet. Each corner flap hangs from the few links at the table's corner;
   // the rim contact lets them wrap it (before: 10.5 % strain there for cotton, now 5 %).
-  const Drape cotton = drape("cotton", 30), denim = drape("denim", 30);
+  const DrapeResult cotton = drape("cotton"), denim = drape("denim");
   EXPECT_TRUE(cotton.settled);
   EXPECT_TRUE(denim.settled);
   EXPECT_GT(denim.coefficient, cotton.coefficient + 0.1) << "denim (G = 400 µN·m) is far stiffer than cotton (60)";
