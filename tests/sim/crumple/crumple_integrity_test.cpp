@@ -3,17 +3,12 @@
 // Minutes of simulation in all, so outside the sanitizer subset.
 #include <gtest/gtest.h>
 
-#include "clothloop/sim/simulator.h"
-#include "clothloop/sim/state_report.h"
+#include "crumple_fixture.h"
 
 namespace clothloop {
 namespace {
 
-StateReport crumple_and_inspect(const Scene& scene, int drops, std::uint64_t seed) {
-  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
-  crumple(*sim, scene, drops, seed);
-  return inspect_state(sim->state());
-}
+using testing::crumple_and_inspect;
 
 TEST(CrumpleIntegrity, ThreeDropsLeaveNoIntersectingTriangles) {
   for (std::uint64_t seed : {1, 2}) {

@@ -3,17 +3,12 @@
 // (`ctest --test-dir build -L long`; docs/ci.md).
 #include <gtest/gtest.h>
 
-#include "clothloop/sim/simulator.h"
-#include "clothloop/sim/state_report.h"
+#include "crumple_fixture.h"
 
 namespace clothloop {
 namespace {
 
-StateReport crumple_and_inspect(const Scene& scene, int drops, std::uint64_t seed) {
-  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
-  crumple(*sim, scene, drops, seed);
-  return inspect_state(sim->state());
-}
+using testing::crumple_and_inspect;
 
 TEST(CrumpleIntegrity, TenDropsLeaveNoIntersectingTriangles) {
   const StateReport r = crumple_and_inspect(default_scene(), 10, 3);
