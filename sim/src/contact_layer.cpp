@@ -470,12 +470,11 @@ int ContactLayer::resolve_table_contact(ParticleView& p, double dt) {
 // (the edge–edge response of Bridson et al. 2002, §7.1, against a fixed edge). Only segments
 // whose ends see different faces of the box can pass closer than both ends; a link lying on
 // the top or hanging beside one side is left to the node contact.
-int ContactLayer::resolve_rim_contact(ParticleView& p) {
+void ContactLayer::resolve_rim_contact(ParticleView& p) {
   const Eigen::Matrix3d& R = params_.table_to_world;
   const double r = params_.node_radius;
   const Vector3d hi(params_.table_half_size[0], params_.table_half_size[1], 0.0);
   const Vector3d lo(-hi.x(), -hi.y(), -params_.table_thickness);
-  int pushed = 0;
   for (const Link& link : round_links_) {
     const size_t a = size_t(link.a), b = size_t(link.b);
     const double wa = p.inverse_mass[a], wb = p.inverse_mass[b];
@@ -506,9 +505,7 @@ int ContactLayer::resolve_rim_contact(ParticleView& p) {
     p.x[a] += R * ((1 - t) * wa * push);
     p.x[b] += R * (t * wb * push);
     touched_[a] = touched_[b] = 1;
-    ++pushed;
   }
-  return pushed;
 }
 
 }  // namespace clothloop::sim_detail

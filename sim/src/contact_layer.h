@@ -115,8 +115,8 @@ class ContactLayer {
   /// box, or the top within two edge lengths of a side.
   int resolve_table_contact(ParticleView& p, double dt);
   /// Keeps the structural and shear links (segments) at least the node radius outside the
-  /// table box where they wrap its rim or a corner; returns how many were pushed out.
-  int resolve_rim_contact(ParticleView& p);
+  /// table box where they wrap its rim or a corner.
+  void resolve_rim_contact(ParticleView& p);
   void project_links(ParticleView& p, const std::vector<double>& weight);
 
   std::vector<std::array<int, 3>> faces_;
