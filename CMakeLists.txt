@@ -43,6 +43,8 @@ find_package(PkgConfig REQUIRED)
 # Bullet in double precision: states are saved as doubles and must round-trip exactly.
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# Recorded episodes (`--record`, app only): the HDF5 C library (serial build).
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
 
 # The Python module is a shared object that links the static module libraries, so they are
 # compiled position-independent; -fno-semantic-interposition keeps GCC inlining across their

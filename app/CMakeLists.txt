@@ -21,6 +21,9 @@ add_library(clothloop_app STATIC
   depth_camera.cpp
   episode.cpp
   episode_log.cpp
+  episode_recorder.cpp
+  physical_checks_json.cpp
+  pull_outcome.cpp
   flatten_commands.cpp
   perceive_command.cpp
   plots.cpp
@@ -37,7 +40,7 @@ add_library(clothloop_app STATIC
 target_include_directories(clothloop_app PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${generated})
 target_link_libraries(clothloop_app PUBLIC
   clothloop_planner clothloop_perception clothloop_render clothloop_sim clothloop_image_io clothloop_core
-  opencv_imgproc nlohmann_json::nlohmann_json CLI11::CLI11 spdlog::spdlog fmt::fmt)
+  opencv_imgproc nlohmann_json::nlohmann_json CLI11::CLI11 spdlog::spdlog fmt::fmt PkgConfig::HDF5)
 
 add_executable(clothloop main.cpp)
 target_link_libraries(clothloop PRIVATE clothloop_app)

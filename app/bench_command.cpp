@@ -40,11 +40,12 @@ std::vector<std::string> split(const std::string& text, char separator) {
 }
 
 /// The `clothloop flatten` process of one episode (run_process_pool: one process each).
-ProcessJob episode_job(const BenchEpisode& e, const fs::path& scene, const fs::path& calibration, const std::string& backend) {
+ProcessJob episode_job(const BenchEpisode& e, const fs::path& scene, const BenchRun& run) {
   std::vector<std::string> args{"--quiet", "flatten", "--scene", scene.string(), "--state", e.state.string(),
                                 "--method", e.method, "--out", e.out.string()};
-  if (!calibration.empty()) args.insert(args.end(), {"--calibration", calibration.string()});
-  if (!backend.empty()) args.insert(args.end(), {"--backend", backend});
+  if (!run.calibration.empty()) args.insert(args.end(), {"--calibration", run.calibration.string()});
+  if (!run.backend.empty()) args.insert(args.end(), {"--backend", run.backend});
+  if (run.record) args.push_back("--record");
   return {args, "episode " + e.method + " / " + e.experiment};
 }
 
@@ -68,7 +69,9 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
   auto out = std::make_shared<std::string>();
   auto calibration_drops = std::make_shared<int>(20);
   auto backend = std::make_shared<std::string>();
+  auto record = std::make_shared<bool>(false);
   add_backend_option(cmd, *backend);
+  add_record_option(cmd, *record);
   cmd->add_option("--calibration-drops", *calibration_drops,
                   "Grasp-and-drops when the suite has no scene.calibration.json")->capture_default_str()->check(CLI::Range(1, 100));
   cmd->add_option("--suite", *suite, "Folder with scene.yaml, its calibration and the exp*.ply states")->capture_default_str();
@@ -112,7 +115,8 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
     if (method_list.empty()) throw InputError("--methods: no method given");
     for (const auto& m : method_list) parse_choice<PlannerMethod>(m, "--methods");
 
-    const BenchRun run = describe_bench_run(suite_dir, calibration, method_list, *backend);
+    BenchRun run = describe_bench_run(suite_dir, calibration, method_list, *backend);
+    run.record = *record;
     record_bench_run(out_dir, run);
     if (slurm->use) return submit_slurm(out_dir, run, *slurm, global.quiet);
 
@@ -132,7 +136,7 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
     std::vector<ProcessJob> episode_jobs;
     for (const BenchEpisode& e : pending) {
       fs::remove_all(e.out);  // an unfinished earlier attempt starts again from scratch
-      episode_jobs.push_back(episode_job(e, scene, calibration, *backend));
+      episode_jobs.push_back(episode_job(e, scene, run));
     }
     show_progress(done, total, terminal);
     const int failures =

@@ -74,7 +74,7 @@ void write_table(const std::filesystem::path& stem, const std::vector<std::strin
 
 BenchmarkEpisode read_benchmark_episode(const std::string& method, const std::string& experiment,
                                         const std::filesystem::path& episode_dir) {
-  BenchmarkEpisode e{method, experiment, {}, {}, {}, {}, 0, 0.0};
+  BenchmarkEpisode e{method, experiment, {}, {}, {}, {}, 0, 0.0, {}};
   const std::vector<EpisodeRecord> log = read_episode_log(episode_dir / "log.jsonl");
   e.global = flatness_series(log, FlatnessIndex::global, true);
   e.local = flatness_series(log, FlatnessIndex::local, true);
@@ -84,7 +84,29 @@ BenchmarkEpisode read_benchmark_episode(const std::string& method, const std::st
     e.most_intersecting_pairs = std::max(e.most_intersecting_pairs, r.state.intersecting_triangle_pairs);
     e.largest_strain = std::max(e.largest_strain, r.state.max_strain);
   }
+  e.pulls = tally_pulls(log);
   return e;
+}
+
+const std::vector<std::string> kPullEffectHeader{"method",  "pulls",   "improved", "wasted",
+                                                 "setback", "harmful", "median grasp error (mm)"};
+
+std::vector<std::vector<std::string>> pull_effect_rows(const std::vector<BenchmarkEpisode>& episodes,
+                                                       const std::vector<std::string>& methods) {
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& m : methods) {
+    PullTally t;
+    for (const auto& e : episodes)
+      if (e.method == m) t.add(e.pulls);
+    const auto share = [&](int n) {
+      return t.pulls() > 0 ? fmt::format("{} ({:.0f} %)", n, 100.0 * n / t.pulls()) : std::to_string(n);
+    };
+    std::vector<double> errors = t.grasp_errors_m;
+    std::sort(errors.begin(), errors.end());
+    rows.push_back({m, std::to_string(t.pulls()), share(t.improved), share(t.wasted), share(t.setback),
+                    share(t.harmful), errors.empty() ? "–" : number(1000 * errors[errors.size() / 2], 1)});
+  }
+  return rows;
 }
 
 std::optional<int> rni(const std::vector<double>& values, double level) {
@@ -163,6 +185,7 @@ void write_benchmark_outputs(const std::filesystem::path& out_dir, const std::ve
   rows2.push_back(mean2);
   write_table(out_dir / "table2_stability", header2, rows2);
   write_table(out_dir / "highest_flatness", header3, rows3);
+  write_table(out_dir / "pull_effects", kPullEffectHeader, pull_effect_rows(episodes, methods));
 
   // Figure 6: per experiment, global (solid) and local (dashed) flatness per method.
   for (const auto& x : experiments) {
@@ -187,6 +210,9 @@ void write_benchmark_outputs(const std::filesystem::path& out_dir, const std::ve
   include("table2_stability.md");
   md += "Paper (Table 2): geometry 5.23, clustering 9.10.\n\n## Highest flatness (%)\n\n";
   include("highest_flatness.md");
+  md += fmt::format("## Pulls by effect on normalised global flatness (wasted: |Δ| < {:g} point; harmful: Δ < −{:g} "
+                    "points)\n\n", kWastedPullPoints, kHarmfulPullPoints);
+  include("pull_effects.md");
   md += "## Wall time per iteration (median, s)\n\n";
   for (const auto& m : methods) {
     auto w = walls[m];

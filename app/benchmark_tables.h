@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "app/pull_outcome.h"
+
 namespace clothloop::app {
 
 /// One finished episode of the benchmark, read back from its log.
@@ -17,7 +19,15 @@ struct BenchmarkEpisode {
   /// last): most intersecting triangle pairs, largest |structural link strain| (relative).
   int most_intersecting_pairs = 0;
   double largest_strain = 0;
+  PullTally pulls;  ///< the episode's pulls by effect on normalised global flatness
 };
+
+/// The "pulls by effect" table (issue 15): per method, how many pulls improved normalised
+/// global flatness, were wasted (|Δ| < 1 point), set it back or were harmful (Δ < −5 points),
+/// and the median grasp error of the drags.
+std::vector<std::vector<std::string>> pull_effect_rows(const std::vector<BenchmarkEpisode>& episodes,
+                                                       const std::vector<std::string>& methods);
+extern const std::vector<std::string> kPullEffectHeader;
 
 /// Mean and sample standard deviation (NaN for too few values).
 double mean(const std::vector<double>& values);

@@ -34,13 +34,19 @@ void add_state_options(CLI::App* cmd, StateOptions& options, bool required) {
 }
 
 void add_backend_option(CLI::App* cmd, std::string& backend) {
-  cmd->add_option("--backend", backend, "Simulator: bullet or massspring (default: sim.backend of the scene)")
-      ->check(CLI::IsMember({"bullet", "massspring"}));
+  cmd->add_option("--backend", backend, "Simulator: " + choice_names<SimBackend>() + " (default: sim.backend of the scene)")
+      ->check(choice_of<SimBackend>());
+}
+
+void add_record_option(CLI::App* cmd, bool& record) {
+  cmd->add_flag("--record", record,
+                "Also write episode.h5: depth, RGB, mask, node positions, pulls and flatness of every iteration "
+                "(HDF5; docs/flattening.md \"Recorded episodes\")");
 }
 
 Scene load_scene_option(const std::string& scene_path, const std::string& backend) {
   Scene scene = scene_or_default(scene_path);
-  if (!backend.empty()) scene.sim.backend = backend;
+  if (!backend.empty()) scene.sim.backend = parse_choice<SimBackend>(backend, "--backend");
   return scene;
 }
 

@@ -27,6 +27,8 @@ void add_backend_option(CLI::App* cmd, std::string& backend);
 /// The scene at `scene_path` (or the embedded default) with the --backend override applied.
 Scene load_scene_option(const std::string& scene_path, const std::string& backend);
 void add_state_options(CLI::App* cmd, StateOptions& options, bool required);
+/// `--record`: the episode also writes episode.h5 (app/episode_recorder.h).
+void add_record_option(CLI::App* cmd, bool& record);
 /// Loads the state with the scene's cloth mass and thickness for files that lack them, and
 /// its springs from --constraints when given.
 ClothState load_state_option(const StateOptions& options, const Scene& scene);

@@ -15,6 +15,7 @@
 #include "app/commands.h"
 #include "app/common_options.h"
 #include "app/plots.h"
+#include "app/physical_checks_json.h"
 #include "app/process_pool.h"
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
@@ -39,29 +40,23 @@ std::vector<std::string> split_list(const std::string& text) {
   return parts;
 }
 
-nlohmann::json checks_json(const PhysicalChecks& c) {
-  return {{"backend", c.backend},
-          {"rest", {{"settled", c.rest.settled}, {"settle_time_s", c.rest.settle_time_s},
-                    {"lowest_mm", c.rest.lowest_mm}, {"highest_mm", c.rest.highest_mm}, {"strain", c.rest.strain}}},
-          {"friction", {{"expected_acceleration", c.friction.expected_acceleration},
-                        {"measured_acceleration", c.friction.measured_acceleration},
-                        {"relative_error", c.friction.relative_error},
-                        {"stick_travel_mm", c.friction.stick_travel_mm}}},
-          {"fold", {{"intersecting_triangle_pairs", c.fold.intersecting_triangle_pairs},
-                    {"compared_nodes", c.fold.compared_nodes}, {"upper_layer_above", c.fold.upper_layer_above}}},
-          {"drag", {{"target_error_mm", c.drag.target_error_mm}, {"peak_strain", c.drag.peak_strain},
-                    {"final_strain", c.drag.final_strain}}},
-          {"ms_per_step", c.ms_per_step},
-          {"wall_s", c.wall_s}};
-}
-
-/// The physical checks of `backend`, run now or read back from an earlier (finished) run.
-nlohmann::json backend_checks(const fs::path& scene, const std::string& backend, const fs::path& out_dir) {
-  const fs::path path = out_dir / ("checks_" + backend + ".json");
-  if (fs::exists(path)) return nlohmann::json::parse(read_file(path));
-  spdlog::info("compare: physical checks on {}", backend);
-  const nlohmann::json checks = checks_json(run_physical_checks(load_scene_option(scene.string(), backend)));
-  write_file_atomically(path, checks.dump(2) + "\n");
+/// The physical checks of `backend`, run now or read back from an earlier (finished) run; a
+/// corrupt earlier file is bad input naming it.
+PhysicalChecks backend_checks(const fs::path& scene, SimBackend backend, const fs::path& out_dir) {
+  const std::string name(name_of(backend));
+  const fs::path path = out_dir / ("checks_" + name + ".json");
+  if (fs::exists(path)) {
+    nlohmann::json json;
+    try {
+      json = nlohmann::json::parse(read_file(path));
+    } catch (const nlohmann::json::parse_error& e) {
+      throw InputError(path.string() + ": not JSON (" + e.what() + "); delete it to rerun the checks");
+    }
+    return checks_from_json(json, path.string());
+  }
+  spdlog::info("compare: physical checks on {}", name);
+  const PhysicalChecks checks = run_physical_checks(load_scene_option(scene.string(), name));
+  write_file_atomically(path, checks_json(checks).dump(2) + "\n");
   return checks;
 }
 
@@ -103,26 +98,20 @@ std::map<std::string, std::vector<BenchmarkEpisode>> read_episodes(const fs::pat
   return episodes;
 }
 
-std::vector<std::string> check_rows(const nlohmann::json& c) {
-  const auto& rest = c["rest"];
-  const auto& friction = c["friction"];
-  const auto& fold = c["fold"];
-  const auto& drag = c["drag"];
-  return {rest["settled"].get<bool>() ? "settled in " + number(rest["settle_time_s"].get<double>()) + " s"
-                                      : "not settled",
-          number(rest["lowest_mm"].get<double>()) + " – " + number(rest["highest_mm"].get<double>()),
-          number(100 * rest["strain"].get<double>(), 1),
-          number(friction["measured_acceleration"].get<double>(), 3) + " (" +
-              number(100 * friction["relative_error"].get<double>(), 1) + " %)",
-          number(friction["stick_travel_mm"].get<double>()),
-          std::to_string(fold["intersecting_triangle_pairs"].get<int>()),
-          fold["compared_nodes"].get<int>() > 0 ? number(100 * fold["upper_layer_above"].get<double>(), 1) : "–",
-          number(drag["target_error_mm"].get<double>(), 1),
-          number(100 * drag["peak_strain"].get<double>(), 1) + " / " + number(100 * drag["final_strain"].get<double>(), 1),
-          number(c["ms_per_step"].get<double>()) + " (" + number(1000 / c["ms_per_step"].get<double>(), 0) + ")"};
+std::vector<std::string> check_rows(const PhysicalChecks& c) {
+  return {c.rest.settled ? "settled in " + number(c.rest.settle_time_s) + " s" : "not settled",
+          number(c.rest.lowest_mm) + " – " + number(c.rest.highest_mm),
+          number(100 * c.rest.strain, 1),
+          number(c.friction.measured_acceleration, 3) + " (" + number(100 * c.friction.relative_error, 1) + " %)",
+          number(c.friction.stick_travel_mm),
+          std::to_string(c.fold.intersecting_triangle_pairs),
+          c.fold.compared_nodes > 0 ? number(100 * c.fold.upper_layer_above, 1) : "–",
+          number(c.drag.target_error_mm, 1),
+          number(100 * c.drag.peak_strain, 1) + " / " + number(100 * c.drag.final_strain, 1),
+          number(c.ms_per_step) + " (" + number(1000 / c.ms_per_step, 0) + ")"};
 }
 
-void write_checks_table(const fs::path& out_dir, const std::vector<nlohmann::json>& checks) {
+void write_checks_table(const fs::path& out_dir, const std::vector<PhysicalChecks>& checks) {
   const std::vector<std::string> names{"rest: settling (5 cm drop)", "rest: node heights (mm)",
                                        "rest: largest strain (%)",
                                        "20° slope, μ 0.2: acceleration m/s² (error)",
@@ -132,7 +121,7 @@ void write_checks_table(const fs::path& out_dir, const std::vector<nlohmann::jso
   std::vector<std::string> header{"check"};
   std::vector<std::vector<std::string>> columns;
   for (const auto& c : checks) {
-    header.push_back(c["backend"].get<std::string>());
+    header.push_back(std::string(name_of(c.backend)));
     columns.push_back(check_rows(c));
   }
   std::vector<std::vector<std::string>> rows;
@@ -143,7 +132,7 @@ void write_checks_table(const fs::path& out_dir, const std::vector<nlohmann::jso
   if (!checks.empty()) {
     rows.push_back({"20° slope, μ 0.2: analytic acceleration m/s²"});
     for (size_t b = 0; b < checks.size(); ++b)
-      rows.back().push_back(number(checks.front()["friction"]["expected_acceleration"].get<double>(), 3));
+      rows.back().push_back(number(checks.front().friction.expected_acceleration, 3));
   }
   write_table(out_dir / "physical_checks", header, rows);
 }
@@ -219,12 +208,11 @@ void run_compare(const CompareOptions& o, bool quiet) {
   refuse_overwriting_inputs(suite_inputs(suite_dir), {}, {out_dir});
   const auto backends = split_list(o.backends), methods = split_list(o.methods);
   if (backends.empty()) throw InputError("--backends: no backend given");
-  for (const auto& b : backends)
-    if (b != "bullet" && b != "massspring") throw InputError("--backends: unknown backend '" + b + "'");
+  for (const auto& b : backends) parse_choice<SimBackend>(b, "--backends");
   fs::create_directories(out_dir);
 
-  std::vector<nlohmann::json> checks;
-  for (const auto& b : backends) checks.push_back(backend_checks(scene, b, out_dir));
+  std::vector<PhysicalChecks> checks;
+  for (const auto& b : backends) checks.push_back(backend_checks(scene, parse_choice<SimBackend>(b, "--backends"), out_dir));
   write_checks_table(out_dir, checks);
   if (!o.checks_only) {
     std::vector<std::map<std::string, std::vector<BenchmarkEpisode>>> results;

@@ -7,6 +7,7 @@
 
 #include "app/depth_camera.h"
 #include "app/episode_log.h"
+#include "app/episode_recorder.h"
 #include "app/plots.h"
 #include "app/scene_perception.h"
 #include "app/scene_camera.h"
@@ -101,6 +102,19 @@ std::string iteration_name(const char* stem, int iteration, const char* extensio
   return buffer;
 }
 
+/// Where the cloth under the gripper went: the grasped nodes' centroid from grasp (`before`)
+/// to release (`after`), against the commanded drag (`dragged` m along the action's direction).
+PullOutcome grasp_outcome(const ClothState& before, const ClothState& after, const std::vector<int>& grasped,
+                          const Action& action, const std::optional<double>& dragged) {
+  PullOutcome outcome;
+  if (grasped.empty()) return outcome;
+  Eigen::Vector3d travel = Eigen::Vector3d::Zero();
+  for (int i : grasped) travel += after.mesh.positions[size_t(i)] - before.mesh.positions[size_t(i)];
+  outcome.grasp_travel = travel.head<2>() / double(grasped.size());
+  if (dragged) outcome.grasp_error_m = (outcome.grasp_travel - *dragged * action.direction).norm();
+  return outcome;
+}
+
 /// One episode's camera, simulator, perception and video; its stages, in the order of the
 /// perception–action cycle (paper §3.1).
 class EpisodeRun {
@@ -113,6 +127,9 @@ class EpisodeRun {
         sim_(make_simulator(scene, initial)),
         perception_options_(scene_perception_options(scene, wrinkle_method_of(options.method), options.calibration)) {
     if (options.video) start_video();
+    if (options.record)
+      recorder_.emplace(options.out_dir / "episode.h5", camera_,
+                        RecordingInfo{std::string(name_of(options.method)), scene.source, scene.sim.seed});
   }
 
   /// Render and perceive the current state.
@@ -126,6 +143,10 @@ class EpisodeRun {
     record.coverage_mesh = o.coverage_mesh;
     record.state = inspect_state(sim_->state());
     record.wrinkles = int(o.perception.wrinkles.size());
+    if (recorder_) {  // what the recording needs of this moment, before the pull changes it
+      observed_state_ = sim_->state();
+      depth_camera_.picture(observed_state_.mesh).rgb.copyTo(observed_rgb_);
+    }
     return o;
   }
 
@@ -164,8 +185,10 @@ class EpisodeRun {
     const double time_before = sim_->time();
     try {
       auto t = Clock::now();
+      const std::vector<int> grasped = nodes_to_grasp(before, action.grasp_xy, scene_.gripper.radius, scene_.cloth.thickness);
       const std::optional<double> dragged = execute_pull(*sim_, scene_, action, record_frame_);
       if (dragged) record.drag_distance_m = *dragged;
+      record.outcome = grasp_outcome(before, sim_->state(), grasped, action, dragged);
       record.wall_s.execute = seconds_since(t);
       t = Clock::now();
       record.settled = settle(*sim_, scene_.sim, record_frame_).settled;
@@ -177,15 +200,21 @@ class EpisodeRun {
       failed_at_time_ = time_before;
       result.halt_reason = std::string("simulation failed: ") + e.what();
       record.error = e.what();
+      record.outcome.reset();
       spdlog::warn("iteration {}: {}; the episode ends with the state before this action", record.iteration, e.what());
       return false;
     }
   }
 
-  /// Appends the record and rewrites log.jsonl (so a killed run leaves a valid log).
-  void log(EpisodeRecord record, EpisodeResult& result, bool halted) const {
+  /// Appends the record and rewrites log.jsonl (so a killed run leaves a valid log). The
+  /// previous pull's outcome is completed with what this record observed after it.
+  void log(const EpisodeObservation& o, EpisodeRecord record, EpisodeResult& result, bool halted) {
+    if (!result.log.empty() && result.log.back().outcome)
+      result.log.back().outcome->change = flatness_change(result.log.back().flatness, record.flatness);
     record.sim_time_s = sim_time();
     result.log.push_back(std::move(record));
+    if (recorder_)
+      recorder_->add(o.depth, observed_rgb_, o.perception.height_map.mask, observed_state_, result.log.back());
     write_episode_log(options_.out_dir / "log.jsonl", result.log);
     if (!options_.quiet) print_progress(result.log.back(), halted ? result.halt_reason : "");
   }
@@ -193,6 +222,7 @@ class EpisodeRun {
   /// final.ply, flatness.png, summary.json (written last: its presence marks the episode done).
   void finish(EpisodeResult& result, Clock::time_point start) {
     if (video_) video_->finish();
+    if (recorder_) recorder_->finish(result.halt_reason);
     save_state(options_.out_dir / "final.ply", sim_->state());
     result.sim_time_s = sim_time();
     result.wall_s = seconds_since(start);
@@ -228,6 +258,9 @@ class EpisodeRun {
   std::unique_ptr<ClothSimulator> sim_;
   PerceptionOptions perception_options_;
   std::optional<EpisodeVideo> video_;
+  std::optional<EpisodeRecorder> recorder_;  ///< --record: episode.h5
+  ClothState observed_state_;                ///< --record: the state the last observation saw
+  cv::Mat3b observed_rgb_;                   ///< --record: its RGB picture
   StepObserver record_frame_;   ///< adds video frames while the simulator steps (empty: no video)
   double failed_at_time_ = -1;  ///< simulated time of a pull that failed (the simulator restarts)
 };
@@ -297,7 +330,7 @@ EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const E
     const std::optional<Action> action = run.decide(o, iteration, record, result.halt_reason);
     run.show(o, action, iteration);
     const bool pulled = action && run.execute(*action, record, result);
-    run.log(std::move(record), result, !pulled);
+    run.log(o, std::move(record), result, !pulled);
     if (!pulled) break;
   }
   run.finish(result, start);
@@ -317,6 +350,9 @@ nlohmann::json episode_summary(const Scene& scene, const EpisodeOptions& options
     summary["coverage_mesh_start"] = result.log.front().coverage_mesh;
     summary["coverage_mesh_end"] = result.log.back().coverage_mesh;
   }
+  const PullTally pulls = tally_pulls(result.log);
+  summary["pulls"] = {{"improved", pulls.improved}, {"wasted", pulls.wasted},   {"setback", pulls.setback},
+                      {"harmful", pulls.harmful},   {"unknown", pulls.unknown}};
   return summary;
 }
 

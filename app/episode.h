@@ -23,6 +23,7 @@ struct EpisodeOptions {
   std::filesystem::path out_dir;       ///< log.jsonl, summary.json, final.ply, … go here
   bool video = false;                  ///< write video.mp4 of the whole episode
   bool iteration_images = false;       ///< write depth_NNN.png and overlay_NNN.png per iteration
+  bool record = false;                 ///< write episode.h5 (app/episode_recorder.h)
   Calibration calibration;             ///< normalisation ranges (empty: raw values only)
   bool quiet = false;                  ///< no per-iteration progress lines
 };

@@ -2,6 +2,7 @@
 
 #include <fstream>
 
+#include "app/json_fields.h"
 #include "app/state_report_json.h"
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
@@ -25,55 +26,6 @@ json action_json(const LoggedAction& logged) {
           {"distance_m", a.distance},
           {"wrinkle_rank", a.wrinkle_rank}};
 }
-
-/// Reads fields of one JSON object, naming `where` and the field in every error.
-class Fields {
- public:
-  Fields(const json& object, std::string where) : object_(object), where_(std::move(where)) {
-    if (!object_.is_object()) throw InputError(where_ + ": must be a JSON object");
-  }
-
-  const json& at(const char* key) const {
-    const auto it = object_.find(key);
-    if (it == object_.end()) throw InputError(where_ + ": missing field '" + key + "'");
-    return *it;
-  }
-  bool has(const char* key) const { return object_.contains(key) && !object_[key].is_null(); }
-  std::string where(const char* key) const { return where_ + ": '" + key + "'"; }
-
-  template <typename T>
-  T get(const char* key) const {
-    const json& value = at(key);
-    if constexpr (std::is_same_v<T, bool>) {
-      if (!value.is_boolean()) throw InputError(where(key) + " must be true or false");
-    } else if constexpr (std::is_arithmetic_v<T>) {
-      if (!value.is_number()) throw InputError(where(key) + " must be a number");
-      if constexpr (std::is_integral_v<T>)
-        if (!value.is_number_integer()) throw InputError(where(key) + " must be a whole number");
-    } else {
-      if (!value.is_string()) throw InputError(where(key) + " must be a string");
-    }
-    return value.get<T>();
-  }
-  template <typename T>
-  std::optional<T> optional(const char* key) const {
-    return has(key) ? std::optional<T>(get<T>(key)) : std::nullopt;
-  }
-  Eigen::Vector2d vector2(const char* key) const {
-    const json& value = at(key);
-    if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number())
-      throw InputError(where(key) + " must be two numbers");
-    return {value[0].get<double>(), value[1].get<double>()};
-  }
-  template <typename Choice>
-  Choice choice(const char* key) const {
-    return parse_choice<Choice>(get<std::string>(key), where(key));
-  }
-
- private:
-  const json& object_;
-  std::string where_;
-};
 
 FlatnessValue flatness_value(const json& value, const std::string& where) {
   const Fields f(value, where);
@@ -108,6 +60,21 @@ StateReport state_from_json(const json& value, const std::string& where) {
   return r;
 }
 
+json outcome_json(const PullOutcome& o) {
+  json out = {{"change", o.change ? flatness_json(*o.change) : json()}, {"grasp_travel_m", pair(o.grasp_travel)}};
+  if (o.grasp_error_m) out["grasp_error_m"] = *o.grasp_error_m;
+  return out;
+}
+
+PullOutcome outcome_from_json(const json& value, const std::string& where) {
+  const Fields f(value, where);
+  PullOutcome o;
+  if (f.has("change")) o.change = flatness_from_json(f.at("change"), where + ": change");
+  o.grasp_travel = f.vector2("grasp_travel_m");
+  o.grasp_error_m = f.optional<double>("grasp_error_m");
+  return o;
+}
+
 StageTimes times_from_json(const json& value, const std::string& where) {
   const Fields f(value, where);
   return {f.get<double>("render"), f.get<double>("perceive"), f.get<double>("plan"), f.optional<double>("execute"),
@@ -140,6 +107,7 @@ json record_json(const EpisodeRecord& r) {
   if (r.drag_distance_m) out["drag_distance_m"] = *r.drag_distance_m;
   if (r.settled) out["settled"] = *r.settled;
   if (r.error) out["error"] = *r.error;
+  if (r.outcome) out["outcome"] = outcome_json(*r.outcome);
   return out;
 }
 
@@ -155,9 +123,17 @@ EpisodeRecord record_from_json(const json& value, const std::string& where) {
   r.drag_distance_m = f.optional<double>("drag_distance_m");
   r.settled = f.optional<bool>("settled");
   r.error = f.optional<std::string>("error");
+  if (f.has("outcome")) r.outcome = outcome_from_json(f.at("outcome"), where + ": outcome");
   r.sim_time_s = f.get<double>("sim_time_s");
   r.wall_s = times_from_json(f.at("wall_s"), where + ": wall_s");
   return r;
+}
+
+PullTally tally_pulls(const std::vector<EpisodeRecord>& log) {
+  PullTally tally;
+  for (const auto& record : log)
+    if (record.outcome) tally.add(*record.outcome);
+  return tally;
 }
 
 void write_episode_log(const std::filesystem::path& path, const std::vector<EpisodeRecord>& log) {

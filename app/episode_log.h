@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "app/pull_outcome.h"
 #include "clothloop/core/scene.h"
 #include "clothloop/perception/wrinkle.h"
 #include "clothloop/planner/planner.h"
@@ -39,6 +40,7 @@ struct EpisodeRecord {
   std::optional<double> drag_distance_m;   ///< drag mode: the distance executed (m, table-limited)
   std::optional<bool> settled;             ///< after the pull: did the cloth settle in time
   std::optional<std::string> error;        ///< the pull failed in the simulator (episode ends)
+  std::optional<PullOutcome> outcome;      ///< what the pull did (none: no pull, or it failed)
   double sim_time_s = 0;                   ///< simulated time after the iteration (s)
   StageTimes wall_s;
 };
@@ -47,6 +49,9 @@ struct EpisodeRecord {
 /// InputError("<where>: <field>: ...") for a missing or mistyped field.
 nlohmann::json record_json(const EpisodeRecord& record);
 EpisodeRecord record_from_json(const nlohmann::json& json, const std::string& where);
+
+/// The pulls of an episode's log, counted by effect (pull_outcome.h).
+PullTally tally_pulls(const std::vector<EpisodeRecord>& log);
 
 /// Writes log.jsonl atomically: every record, one a line.
 void write_episode_log(const std::filesystem::path& path, const std::vector<EpisodeRecord>& log);

@@ -43,7 +43,7 @@ ClothState crumpled_cloth(const Scene& scene) {
 struct FlattenOptions {
   std::string scene_path, method, out, calibration, backend;
   StateOptions state;
-  bool video = false, images = false;
+  bool video = false, images = false, record = false;
 };
 
 void flatten(const FlattenOptions& o, const GlobalOptions& global) {
@@ -56,6 +56,7 @@ void flatten(const FlattenOptions& o, const GlobalOptions& global) {
   options.out_dir = o.out;
   options.video = o.video;
   options.iteration_images = o.images;
+  options.record = o.record;
   options.calibration = calibration_for(o.scene_path, o.calibration);
   options.quiet = global.quiet;
   // A folder run again is unfinished until this run finishes: its old summary and report
@@ -79,6 +80,7 @@ void add_flatten_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--calibration", o->calibration, "Calibration JSON (default: beside the scene)");
   cmd->add_flag("--video", o->video, "Write video.mp4 of the episode");
   cmd->add_flag("--images", o->images, "Write the depth image and overlay of every iteration");
+  add_record_option(cmd, o->record);
   cmd->callback([o, &global] {
     configure_logging(global);
     flatten(*o, global);
@@ -86,7 +88,7 @@ void add_flatten_command(CLI::App& app, const GlobalOptions& global) {
 }
 
 /// `run`: the main job, crumple then flatten with geometry-based perception, video included.
-void run(const std::string& scene_path, const std::string& backend, const std::filesystem::path& dir,
+void run(const std::string& scene_path, const std::string& backend, const std::filesystem::path& dir, bool record,
          const GlobalOptions& global) {
   refuse_overwriting_inputs({scene_path, scene_path.empty() ? "" : calibration_beside(scene_path)}, {}, {dir});
   const Scene scene = load_scene_option(scene_path, backend);
@@ -99,6 +101,7 @@ void run(const std::string& scene_path, const std::string& backend, const std::f
   options.method = PlannerMethod::geometry;
   options.out_dir = dir;
   options.video = true;
+  options.record = record;
   options.calibration = calibration_for(scene_path, "");
   options.quiet = global.quiet;
   if (!options.calibration.global) spdlog::warn("the scene is not calibrated: flatness is reported raw");
@@ -114,12 +117,14 @@ void add_run_command(CLI::App& app, const GlobalOptions& global) {
   auto scene_path = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>("out/run");
   auto backend = std::make_shared<std::string>();
+  auto record = std::make_shared<bool>(false);
   add_scene_option(cmd, *scene_path);
   add_backend_option(cmd, *backend);
   cmd->add_option("--out", *out, "Output folder")->capture_default_str();
+  add_record_option(cmd, *record);
   cmd->callback([=, &global] {
     configure_logging(global);
-    run(*scene_path, *backend, *out, global);
+    run(*scene_path, *backend, *out, *record, global);
   });
 }
 

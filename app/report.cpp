@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "app/episode_log.h"
 #include "clothloop/core/files.h"
 
 namespace clothloop::app {
@@ -34,6 +35,11 @@ void write_episode_report(const std::filesystem::path& path, const Scene& scene,
           row("coverage", start.coverage, end.coverage);
     md += fmt::format("\nCoverage of the true mesh: {:.3f} → {:.3f}.\n", result.log.front().coverage_mesh,
                       result.log.back().coverage_mesh);
+    const PullTally pulls = tally_pulls(result.log);
+    md += fmt::format("\nPulls by their effect on normalised global flatness: {} improved, {} wasted (|Δ| < {:g} "
+                      "point), {} set back, {} harmful (Δ < −{:g} points), {} unknown (not calibrated).\n",
+                      pulls.improved, pulls.wasted, kWastedPullPoints, pulls.setback, pulls.harmful,
+                      kHarmfulPullPoints, pulls.unknown);
   }
   md += "\nNormalised flatness: 100 % × (max − value)/(max − min) with the scene's calibration (paper §4.2);"
         " – where the scene is not calibrated.\n\n![flatness per iteration](flatness.png)\n\n";

@@ -24,6 +24,7 @@ nlohmann::json run_json(const BenchRun& run) {
           {"calibration", run.calibration.string()},
           {"methods", run.methods},
           {"backend", run.backend},
+          {"record", run.record},
           {"experiments", run.experiments}};
 }
 
@@ -53,7 +54,7 @@ void record_bench_run(const fs::path& out_dir, const BenchRun& run) {
   if (fs::exists(path)) {
     if (read_bench_run(out_dir).suite.empty() || run_json(read_bench_run(out_dir)) != wanted)
       throw InputError(path.string() + ": this output folder holds a different bench run (suite, its states, "
-                       "calibration, methods or backend differ); use another --out");
+                       "calibration, methods, backend or --record differ); use another --out");
     return;
   }
   // Shards starting together all write the same bytes: the last rename wins, harmlessly.
@@ -85,14 +86,17 @@ BenchRun read_bench_run(const fs::path& out_dir) {
   field("calibration", calibration);
   field("methods", run.methods);
   field("backend", run.backend);
+  if (j.contains("record")) field("record", run.record);  // absent in runs made before --record
   field("experiments", run.experiments);
   run.suite = suite, run.calibration = calibration;
   if (run.methods.empty()) throw InputError(path.string() + ": field 'methods' is empty");
   if (run.experiments.empty()) throw InputError(path.string() + ": field 'experiments' is empty");
   // Names become paths: only the shapes this program writes (no "..", no slashes).
   for (const auto& m : run.methods)
-    if (m != "geometry" && m != "clustering" && m != "random" && m != "corner")
+    if (!choice_named<PlannerMethod>(m))
       throw InputError(path.string() + ": field 'methods': unknown method '" + m + "'");
+  if (!run.backend.empty() && !choice_named<SimBackend>(run.backend))
+    throw InputError(path.string() + ": field 'backend': unknown backend '" + run.backend + "'");
   for (const auto& x : run.experiments)
     if (x.size() < 4 || x.rfind("exp", 0) != 0 || x.find_first_not_of("0123456789", 3) != std::string::npos)
       throw InputError(path.string() + ": field 'experiments': '" + x + "' is not exp<N>");
@@ -102,7 +106,7 @@ BenchRun read_bench_run(const fs::path& out_dir) {
 BenchRun describe_bench_run(const fs::path& suite, const fs::path& calibration, const std::vector<std::string>& methods,
                             const std::string& backend) {
   BenchRun run{fs::weakly_canonical(fs::absolute(suite)), fs::weakly_canonical(fs::absolute(calibration)), methods,
-               backend, {}};
+               backend, false, {}};
   for (const auto& s : suite_states(suite)) run.experiments.push_back(s.stem().string());
   return run;
 }

@@ -30,6 +30,7 @@ struct BenchRun {
   std::filesystem::path calibration;  ///< the calibration every episode normalises with
   std::vector<std::string> methods;
   std::string backend;                ///< empty: the scene's
+  bool record = false;                ///< every episode writes episode.h5 (`--record`)
   /// The suite's states (file stems, suite order) when the run was first described: shards
   /// started while a suite is still growing still agree on the episode list.
   std::vector<std::string> experiments;

@@ -122,6 +122,7 @@ std::string slurm_script(const fs::path& out_dir, const BenchRun& run, const Slu
   std::string command = quoted(executable) + " bench --suite " + quoted(run.suite.string()) + " --methods " +
                         quoted(fmt::format("{}", fmt::join(run.methods, ","))) + " --out " + quoted(out.string());
   if (!run.backend.empty()) command += " --backend " + quoted(run.backend);
+  if (run.record) command += " --record";
   command += fmt::format(" --shard \"${{SLURM_ARRAY_TASK_ID}}/{}\" --jobs \"${{SLURM_CPUS_PER_TASK:-{}}}\"", o.shards,
                          o.cpus_per_task);
   return s + "exec " + command + "\n";

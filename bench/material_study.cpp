@@ -32,7 +32,7 @@ int drape(const std::string& preset_name, int nodes, const std::string& backend,
     return 2;
   }
   Scene scene = default_scene();
-  scene.sim.backend = backend;
+  scene.sim.backend = parse_choice<SimBackend>(backend, "BACKEND");
   scene.cloth.material = preset_name;
   scene.cloth.fabric = preset->material;
   scene.cloth.mass = preset->areal_density * scene.cloth.size[0] * scene.cloth.size[1];

@@ -61,7 +61,7 @@ BENCHMARK(BM_StepDroppedNxN)->Unit(benchmark::kMillisecond)->Arg(20)->Arg(40)->A
 /// BM_StepCrumpled40x40, so both backends are measured in one run (docs/massspring.md).
 Scene massspring_scene() {
   Scene scene = default_scene();
-  scene.sim.backend = "massspring";
+  scene.sim.backend = SimBackend::massspring;
   return scene;
 }
 

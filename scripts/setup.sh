@@ -11,6 +11,7 @@ packages=(cmake g++ make pkg-config
           libbullet-dev libeigen3-dev libopencv-dev libosmesa6-dev libyaml-cpp-dev
           nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
           libgtest-dev googletest libbenchmark-dev gnuplot-nox libqhull-dev
+          libhdf5-dev python3-h5py  # recorded episodes (--record) and their h5py test
           pybind11-dev python3-dev python3-numpy python3-pytest)  # the last four: the Python module
 fuzz=${CLOTHLOOP_FUZZ:-OFF}
 [ "$fuzz" = ON ] && packages+=(clang libclang-rt-14-dev)

@@ -39,6 +39,27 @@ struct NameTable<PullMode> {
   static constexpr std::pair<PullMode, const char*> entries[] = {{PullMode::drag, "drag"}, {PullMode::force, "force"}};
 };
 
+template <>
+struct NameTable<SimBackend> {
+  static constexpr std::pair<SimBackend, const char*> entries[] = {{SimBackend::bullet, "bullet"},
+                                                                   {SimBackend::massspring, "massspring"}};
+};
+template <>
+struct NameTable<TableContact> {
+  static constexpr std::pair<TableContact, const char*> entries[] = {{TableContact::coulomb, "coulomb"},
+                                                                     {TableContact::bullet, "bullet"}};
+};
+template <>
+struct NameTable<SettleRule> {
+  static constexpr std::pair<SettleRule, const char*> entries[] = {{SettleRule::means, "means"},
+                                                                   {SettleRule::pairs, "pairs"}};
+};
+template <>
+struct NameTable<MassSpringIntegrator> {
+  static constexpr std::pair<MassSpringIntegrator, const char*> entries[] = {
+      {MassSpringIntegrator::implicit_euler, "implicit"}, {MassSpringIntegrator::symplectic_euler, "explicit"}};
+};
+
 template <typename Choice>
 std::string_view table_name(Choice value) {
   for (const auto& [v, name] : NameTable<Choice>::entries)
@@ -203,23 +224,20 @@ void read_table(Section s, TableParams& p) {
 }
 
 void read_sim(Section s, SimParams& p) {
-  s.read("backend", p.backend);
-  s.read("contact", p.contact);
+  s.read_choice("backend", p.backend);
+  s.read_choice("contact", p.contact);
   s.read("timestep", p.timestep);
   s.read("solver_iterations", p.solver_iterations);
   s.read("settle_speed", p.settle_speed);
   s.read("settle_window", p.settle_window);
-  s.read("settle_rule", p.settle_rule);
+  s.read_choice("settle_rule", p.settle_rule);
   s.read("settle_max_time", p.settle_max_time);
   s.read("seed", p.seed);
   s.reject_unknown_keys();
-  s.check("backend", p.backend == "bullet" || p.backend == "massspring", "must be bullet or massspring");
-  s.check("contact", p.contact == "coulomb" || p.contact == "bullet", "must be coulomb or bullet");
   s.check("timestep", positive(p.timestep) && p.timestep <= 0.02, "must be in (0, 0.02] s");
   s.check("solver_iterations", p.solver_iterations >= 1 && p.solver_iterations <= 200, "must be in [1, 200]");
   s.check("settle_speed", positive(p.settle_speed), "must be > 0 (m/s)");
   s.check("settle_window", non_negative(p.settle_window), "must be ≥ 0 (s)");
-  s.check("settle_rule", p.settle_rule == "means" || p.settle_rule == "pairs", "must be means or pairs");
   s.check("settle_max_time", non_negative(p.settle_max_time) && p.settle_max_time <= 600, "must be in [0, 600] s");
 }
 
@@ -232,7 +250,7 @@ void read_massspring(Section s, MassSpringParams& p) {
   s.read("bending_limit", p.bending_limit);
   s.read("limit_iterations", p.limit_iterations);
   s.read("contact_passes", p.contact_passes);
-  s.read("integrator", p.integrator);
+  s.read_choice("integrator", p.integrator);
   s.read("substeps", p.substeps);
   s.read("cg_iterations", p.cg_iterations);
   s.read("cg_tolerance", p.cg_tolerance);
@@ -249,7 +267,6 @@ void read_massspring(Section s, MassSpringParams& p) {
   s.check("bending_limit", band(p.bending_limit), "must be in [0.001, 1] (fraction of the rest length)");
   s.check("limit_iterations", p.limit_iterations >= 0 && p.limit_iterations <= 1000, "must be in [0, 1000]");
   s.check("contact_passes", p.contact_passes >= 1 && p.contact_passes <= 10, "must be in [1, 10]");
-  s.check("integrator", p.integrator == "implicit" || p.integrator == "explicit", "must be implicit or explicit");
   s.check("substeps", p.substeps >= 0 && p.substeps <= 10000, "must be in [0, 10000] (0 = automatic)");
   s.check("cg_iterations", p.cg_iterations >= 1 && p.cg_iterations <= 10000, "must be in [1, 10000]");
   s.check("cg_tolerance", positive(p.cg_tolerance) && p.cg_tolerance < 1, "must be in (0, 1)");
@@ -323,6 +340,10 @@ std::string_view name_of(SensorNoise value) { return table_name(value); }
 std::string_view name_of(DepthSource value) { return table_name(value); }
 std::string_view name_of(PlannerMethod value) { return table_name(value); }
 std::string_view name_of(PullMode value) { return table_name(value); }
+std::string_view name_of(SimBackend value) { return table_name(value); }
+std::string_view name_of(TableContact value) { return table_name(value); }
+std::string_view name_of(SettleRule value) { return table_name(value); }
+std::string_view name_of(MassSpringIntegrator value) { return table_name(value); }
 
 template <typename Choice>
 std::optional<Choice> choice_named(std::string_view name) {
@@ -354,6 +375,10 @@ CLOTHLOOP_CHOICE(SensorNoise)
 CLOTHLOOP_CHOICE(DepthSource)
 CLOTHLOOP_CHOICE(PlannerMethod)
 CLOTHLOOP_CHOICE(PullMode)
+CLOTHLOOP_CHOICE(SimBackend)
+CLOTHLOOP_CHOICE(TableContact)
+CLOTHLOOP_CHOICE(SettleRule)
+CLOTHLOOP_CHOICE(MassSpringIntegrator)
 #undef CLOTHLOOP_CHOICE
 
 Scene parse_scene(const std::string& yaml_text, const std::string& source) {

@@ -42,10 +42,8 @@ struct FlattenEnv::Video {
 
 FlattenEnv::FlattenEnv(const PyScene& scene, const std::string& backend, int max_steps, const std::string& reward)
     : scene_(scene), max_steps_(max_steps), reward_(parse_reward(reward)) {
-  if (backend != "bullet" && backend != "massspring")
-    throw InputError("backend: must be bullet or massspring, not '" + backend + "'");
   if (max_steps < 1) throw InputError("max_steps: must be ≥ 1, not " + std::to_string(max_steps));
-  scene_.scene.sim.backend = backend;
+  scene_.scene.sim.backend = parse_choice<SimBackend>(backend, "backend");
   const Calibration& c = scene_.calibration;
   const bool calibrated = reward_ == RewardIndex::coverage ? bool(c.coverage)
                           : reward_ == RewardIndex::global ? bool(c.global)

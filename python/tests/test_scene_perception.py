@@ -6,6 +6,7 @@ import re
 import subprocess
 import sys
 
+import h5py
 import numpy as np
 import pytest
 
@@ -121,22 +122,33 @@ def test_python_loop_reproduces_clothloop_flatten(tmp_path, small_scene):
     obs, info = env.reset()  # the scene's seed and crumple.drops, as `clothloop run`
     env.get_state().save(tmp_path / "start.ply")
     history = [info["flatness"]]
+    observations = [obs]
     for iteration in range(3):
         action = clothloop.plan(env.perception, scene=scene, iteration=iteration)
         if action is None:
             break
         obs, reward, terminated, truncated, info = env.step(action)
         history.append(info["flatness"])
+        observations.append(obs)
         if terminated:
             break
     env.get_state().save(tmp_path / "python_final.ply")
 
     run = run_program("flatten", "--scene", scene_path, "--state", tmp_path / "start.ply",
-                      "--out", tmp_path / "episode", "--quiet")
+                      "--out", tmp_path / "episode", "--quiet", "--record")
     assert run.returncode == 0, run.stderr
     log = [json.loads(line) for line in (tmp_path / "episode" / "log.jsonl").read_text().splitlines()]
     assert [record["flatness"] for record in log] == history
     assert (tmp_path / "episode" / "final.ply").read_bytes() == (tmp_path / "python_final.ply").read_bytes()
+    # The recording (--record, read with h5py) holds the observations the Python loop saw.
+    with h5py.File(tmp_path / "episode" / "episode.h5", "r") as recorded:
+        assert recorded["depth"].shape[0] == len(observations) == len(log)
+        for t, seen in enumerate(observations):
+            assert np.array_equal(recorded["depth"][t], seen["depth"])
+            assert np.array_equal(recorded["rgb"][t], seen["rgb"])
+            assert np.array_equal(recorded["mask"][t].astype(bool), seen["mask"])
+        assert list(recorded["flatness/global_raw"]) == [f["global"]["raw"] for f in history]
+        assert recorded.attrs["halt_reason"] == json.loads((tmp_path / "episode" / "summary.json").read_text())["halt_reason"]
     # And the loop flattened the crumpled cloth.
     assert history[-1]["coverage"]["raw"] > history[0]["coverage"]["raw"]
 

@@ -174,7 +174,7 @@ void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& ini
   cfg.kDP = 1 - damping_factor_;
   cfg.kKHR = 1.0;
   cfg.kDF = 1.0;  // Bullet's friction = kDF × table friction (used with sim.contact: bullet)
-  const bool bullet_contact = scene.sim.contact == "bullet";
+  const bool bullet_contact = scene.sim.contact == TableContact::bullet;
   cfg.collisions = bullet_contact ? btSoftBody::fCollision::SDF_RS : 0;
   cloth_->getCollisionShape()->setMargin(scene.cloth.thickness / 2);
   world_->addSoftBody(cloth_.get());

@@ -175,7 +175,7 @@ MassSpringSimulator::MassSpringSimulator(const Scene& scene, const ClothState& i
   // edge into the table box, the box pushes it out sideways and its friction keeps it there):
   // the contact layer alternates link projections with the table there, as for Bullet.
   contact_ = make_contact_layer(scene, initial, links_, true);
-  explicit_ = params_.integrator == "explicit";
+  explicit_ = params_.integrator == MassSpringIntegrator::symplectic_euler;
   substeps_ = explicit_ ? (params_.substeps > 0 ? params_.substeps : stable_substeps()) : 1;
   stats_.substeps = substeps_;
 }
@@ -487,8 +487,8 @@ void MassSpringSimulator::apply_force(const std::vector<int>& nodes, const Vecto
 }  // namespace
 
 std::unique_ptr<ClothSimulator> make_massspring_simulator(const Scene& scene, const ClothState& initial) {
-  if (scene.sim.contact != "coulomb")
-    throw InputError(scene.source + ": sim.contact '" + scene.sim.contact +
+  if (scene.sim.contact != TableContact::coulomb)
+    throw InputError(scene.source + ": sim.contact '" + std::string(name_of(scene.sim.contact)) +
                      "' needs sim.backend: bullet (the massspring backend always uses clothloop's contact layer)");
   return std::make_unique<MassSpringSimulator>(scene, initial);
 }

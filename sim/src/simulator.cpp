@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "bullet_simulator.h"
@@ -31,9 +32,11 @@ std::unique_ptr<ClothSimulator> make_simulator(const Scene& scene, const ClothSt
   if (initial.size() < 3 || initial.mesh.faces.empty())
     throw InputError("the initial cloth state has no triangles");
   check_constraints(initial);
-  if (scene.sim.backend == "bullet") return sim_detail::make_bullet_simulator(scene, initial);
-  if (scene.sim.backend == "massspring") return sim_detail::make_massspring_simulator(scene, initial);
-  throw InputError(scene.source + ": unknown sim.backend '" + scene.sim.backend + "' (bullet or massspring)");
+  switch (scene.sim.backend) {
+    case SimBackend::bullet: return sim_detail::make_bullet_simulator(scene, initial);
+    case SimBackend::massspring: return sim_detail::make_massspring_simulator(scene, initial);
+  }
+  throw std::logic_error("make_simulator: a SimBackend without a simulator");
 }
 
 void run_for(ClothSimulator& sim, double duration, const StepObserver& observer) {
@@ -140,7 +143,7 @@ SettleResult settle_means(ClothSimulator& sim, const SimParams& params, const St
 }  // namespace
 
 SettleResult settle(ClothSimulator& sim, const SimParams& params, const StepObserver& observer) {
-  if (params.settle_rule == "pairs") return settle_pairs(sim, params, observer);
+  if (params.settle_rule == SettleRule::pairs) return settle_pairs(sim, params, observer);
   return settle_means(sim, params, observer);
 }
 

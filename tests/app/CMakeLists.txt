@@ -26,3 +26,7 @@ clothloop_test(slurm_tests
   SOURCES slurm_test.cpp
   LIBS nlohmann_json::nlohmann_json
   LABELS slurm)
+# `--record`: episode.h5 read back with the HDF5 C library (one small episode, seconds).
+clothloop_test(episode_recorder_tests
+  SOURCES episode_recorder_test.cpp
+  LIBS clothloop_sim PkgConfig::HDF5 nlohmann_json::nlohmann_json opencv_imgcodecs opencv_core)

@@ -84,6 +84,22 @@ TEST(CompareCommand, BadInputExitsWithCodeTwo) {
                                  (dir / "o").string());
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("physx"), std::string::npos) << bad.output;
+
+  // A finished check read back with a field of the wrong type (or a file that is not JSON):
+  // bad input naming the file and the field, not an internal error.
+  const auto out = dir / "o";
+  std::filesystem::create_directories(out);
+  write_text(out / "checks_bullet.json", R"({"backend": "bullet", "rest": {"settled": "yes"}})");
+  const std::string checks_only = "compare --suite " + (dir / "suite").string() + " --backends bullet --checks-only --out " +
+                                  out.string();
+  const auto mistyped = run_clothloop(checks_only);
+  EXPECT_EQ(mistyped.exit_code, 2) << mistyped.output;
+  EXPECT_NE(mistyped.output.find("checks_bullet.json"), std::string::npos) << mistyped.output;
+  EXPECT_NE(mistyped.output.find("settled"), std::string::npos) << mistyped.output;
+  write_text(out / "checks_bullet.json", "{\"backend\": ");
+  const auto truncated = run_clothloop(checks_only);
+  EXPECT_EQ(truncated.exit_code, 2) << truncated.output;
+  EXPECT_NE(truncated.output.find("checks_bullet.json"), std::string::npos) << truncated.output;
 }
 
 }  // namespace

@@ -157,6 +157,8 @@ void expect_valid_files(const fs::path& folder) {
     } else if (ext == ".mp4") {
       cv::VideoCapture video(path.string());
       EXPECT_TRUE(video.isOpened() && video.get(cv::CAP_PROP_FRAME_COUNT) > 0) << path;
+    } else if (ext == ".h5") {
+      EXPECT_EQ(bytes.rfind("\x89HDF\r\n\x1a\n", 0), 0u) << path << ": not an HDF5 file";
     } else if (ext == ".ply") {
       EXPECT_EQ(bytes.rfind("ply\n", 0), 0u) << path;
       EXPECT_NE(bytes.find("end_header\n"), std::string::npos) << path;
@@ -193,7 +195,7 @@ class KilledRuns : public ::testing::Test {
   static std::string scene() { return (suite() / "scene.yaml").string(); }
   static std::vector<std::string> flatten_args(const fs::path& out) {
     return {"--quiet", "flatten", "--scene", scene(), "--state", (suite() / "exp1.ply").string(),
-            "--method", "geometry", "--video", "--out", out.string()};
+            "--method", "geometry", "--video", "--record", "--out", out.string()};
   }
   static std::vector<std::string> bench_args(const fs::path& out) {
     return {"--quiet", "bench", "--suite", suite().string(), "--methods", "geometry,corner", "--jobs", "1",
@@ -235,6 +237,7 @@ TEST_F(KilledRuns, FlattenKilledAtEachStageResumesToTheSameEpisode) {
   EXPECT_EQ(without_wall_times(whole / "log.jsonl"), without_wall_times(out / "log.jsonl"));
   EXPECT_EQ(summary_without_wall_time(whole / "summary.json"), summary_without_wall_time(out / "summary.json"));
   EXPECT_EQ(read_bytes(whole / "final.ply"), read_bytes(out / "final.ply"));
+  EXPECT_EQ(read_bytes(whole / "episode.h5"), read_bytes(out / "episode.h5"));
   EXPECT_EQ(cv::VideoCapture((whole / "video.mp4").string()).get(cv::CAP_PROP_FRAME_COUNT),
             cv::VideoCapture((out / "video.mp4").string()).get(cv::CAP_PROP_FRAME_COUNT));
 }
@@ -293,6 +296,33 @@ TEST_F(KilledRuns, BenchKilledAtEachStageResumesToTheSameTables) {
   for (const char* e : {"geometry/exp1", "corner/exp1"})
     EXPECT_EQ(without_wall_times(whole / "episodes" / e / "log.jsonl"),
               without_wall_times(out / "episodes" / e / "log.jsonl")) << e;
+}
+
+TEST_F(KilledRuns, SuiteMakeKilledAtEachStageResumesToTheSameSuite) {
+  const auto args = [&](const fs::path& out) {
+    return std::vector<std::string>{"--quiet", "suite", "make", "--configs", "3", "--drops", "1-2", "--seed", "5",
+                                    "--calibration-drops", "3", "--jobs", "1", "--scene", scene(), "--out",
+                                    out.string()};
+  };
+  const auto whole = *dir_ / "suite_whole";
+  const auto ran = run_clothloop(command_line(args(whole)));
+  ASSERT_EQ(ran.exit_code, 0) << ran.output;
+
+  const auto out = *dir_ / "suite_killed";
+  // Kill points: calibrating (the first job, 3 drops); with one state made (one job at a time).
+  const std::vector<std::pair<std::string, std::function<bool()>>> points{
+      {"calibrating", [&] { return fs::exists(out / "manifest.json") && !fs::exists(out / "scene.calibration.json"); }},
+      {"one state made", [&] { return fs::exists(out / "exp1.ply") && !fs::exists(out / "exp3.ply"); }}};
+  for (const auto& [label, ready] : points) {
+    const pid_t pid = start_clothloop(args(out), *dir_ / "suite.out");
+    ASSERT_TRUE(kill_when(pid, ready)) << "never reached: " << label;
+    expect_valid_files(out);
+  }
+  const auto rerun = run_clothloop(command_line(args(out)));
+  ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
+  expect_no_temporaries(out);
+  for (const char* f : {"exp1.ply", "exp2.ply", "exp3.ply", "manifest.json", "scene.yaml", "scene.calibration.json"})
+    EXPECT_EQ(read_bytes(whole / f), read_bytes(out / f)) << f;
 }
 
 }  // namespace

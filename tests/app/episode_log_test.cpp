@@ -38,6 +38,13 @@ std::vector<EpisodeRecord> two_records() {
   pulled.action = logged;
   pulled.drag_distance_m = 0.04;
   pulled.settled = true;
+  app::PullOutcome outcome;
+  outcome.change = Flatness{};
+  outcome.change->global = {-0.75, 12.5};
+  outcome.change->coverage = {0.0625, std::nullopt};
+  outcome.grasp_travel = {0.024, -0.032};
+  outcome.grasp_error_m = 0.0;
+  pulled.outcome = outcome;
   pulled.sim_time_s = 1.5;
   pulled.wall_s = {0.25, 0.125, 0.0625, 0.5, 1.0};
   EpisodeRecord halted;
@@ -72,6 +79,55 @@ TEST(EpisodeLog, RecordsReadBackAsTheyWereWritten) {
   EXPECT_FALSE(back[1].flatness.local);
   EXPECT_FALSE(back[1].wall_s.execute);
   EXPECT_EQ(*back[1].error, "the cloth tore");
+  ASSERT_TRUE(r.outcome && r.outcome->change);
+  EXPECT_DOUBLE_EQ(*r.outcome->change->global.normalised, 12.5);
+  EXPECT_FALSE(r.outcome->change->local);
+  EXPECT_EQ(r.outcome->grasp_travel, Eigen::Vector2d(0.024, -0.032));
+  EXPECT_FALSE(back[1].outcome);
+}
+
+/// A pull whose normalised global flatness changed by `points`.
+app::PullOutcome pull_changing_global_by(std::optional<double> points) {
+  app::PullOutcome o;
+  o.change = Flatness{};
+  o.change->global = {0.0, points};
+  return o;
+}
+
+// Wasted: |Δ| < 1 point; harmful: Δ < −5 points (issue 15); the bounds belong to the milder class.
+TEST(PullEffect, ClassifiedByTheChangeOfNormalisedGlobalFlatness) {
+  using app::PullEffect;
+  const std::vector<std::pair<std::optional<double>, PullEffect>> cases{
+      {0.0, PullEffect::wasted},     {0.99, PullEffect::wasted},    {-0.99, PullEffect::wasted},
+      {1.0, PullEffect::improved},   {30.0, PullEffect::improved},  {-1.0, PullEffect::setback},
+      {-5.0, PullEffect::setback},   {-5.01, PullEffect::harmful},  {std::nullopt, PullEffect::unknown}};
+  for (const auto& [points, effect] : cases)
+    EXPECT_EQ(app::pull_effect(pull_changing_global_by(points)), effect) << (points ? *points : -999);
+  EXPECT_EQ(app::pull_effect(app::PullOutcome{}), PullEffect::unknown);  // never observed after
+
+  app::PullTally tally;
+  for (const auto& [points, effect] : cases) tally.add(pull_changing_global_by(points));
+  EXPECT_EQ(tally.pulls(), int(cases.size()));
+  EXPECT_EQ(tally.wasted, 3);
+  EXPECT_EQ(tally.improved, 2);
+  EXPECT_EQ(tally.setback, 2);
+  EXPECT_EQ(tally.harmful, 1);
+  EXPECT_EQ(tally.unknown, 1);
+}
+
+TEST(PullEffect, ChangeIsAfterMinusBeforePerIndex) {
+  Flatness before, after;
+  before.global = {2.0, 20.0};
+  after.global = {1.5, 35.0};
+  before.coverage = {0.5, 40.0};
+  after.coverage = {0.75, std::nullopt};
+  after.local = FlatnessValue{100.0, 80.0};  // no local before: no local change
+  const Flatness d = app::flatness_change(before, after);
+  EXPECT_DOUBLE_EQ(d.global.raw, -0.5);
+  EXPECT_DOUBLE_EQ(*d.global.normalised, 15.0);
+  EXPECT_DOUBLE_EQ(d.coverage.raw, 0.25);
+  EXPECT_FALSE(d.coverage.normalised);
+  EXPECT_FALSE(d.local);
 }
 
 /// The message of reading `text` as a log, or "" if it reads.

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
@@ -78,6 +79,43 @@ TEST_F(SmallClothEpisode, EightGeometryIterationsFlattenTheClothAndBeatDoingNoth
   const auto idle = read_log(idle_out / "log.jsonl").front();
   EXPECT_GT(normalised_global(end), normalised_global(idle));
   EXPECT_GT(end["coverage_mesh"].get<double>(), idle["coverage_mesh"].get<double>());
+}
+
+// Each pull's record says what it did (issue 15): the next record's flatness minus its own,
+// where the gripped cloth went (a drag holds it kinematically, so exactly as commanded), and
+// the summary counts the pulls by that change.
+TEST_F(SmallClothEpisode, EachPullLogsWhatItDid) {
+  const auto out = *dir_ / "outcomes";
+  ASSERT_EQ(run_clothloop("flatten --scene " + scene() + " --state " + state() + " --method geometry --out " +
+                          out.string()).exit_code, 0);
+  const auto log = read_log(out / "log.jsonl");
+  ASSERT_GE(log.size(), 3u);
+  int wasted = 0, harmful = 0, pulls = 0;
+  for (size_t i = 0; i + 1 < log.size(); ++i) {
+    const auto& outcome = log[i]["outcome"];
+    ASSERT_TRUE(outcome.is_object()) << i;
+    ++pulls;
+    const double change = normalised_global(log[i + 1]) - normalised_global(log[i]);
+    EXPECT_DOUBLE_EQ(outcome["change"]["global"]["normalised"].get<double>(), change) << i;
+    EXPECT_DOUBLE_EQ(outcome["change"]["coverage"]["raw"].get<double>(),
+                     log[i + 1]["flatness"]["coverage"]["raw"].get<double>() -
+                         log[i]["flatness"]["coverage"]["raw"].get<double>()) << i;
+    wasted += std::abs(change) < 1.0;
+    harmful += change < -5.0;
+    const double commanded = log[i]["drag_distance_m"].get<double>();
+    const double travelled = std::hypot(outcome["grasp_travel_m"][0].get<double>(),
+                                        outcome["grasp_travel_m"][1].get<double>());
+    EXPECT_NEAR(travelled, commanded, 1e-3) << i;
+    EXPECT_LT(outcome["grasp_error_m"].get<double>(), 1e-3) << i;
+  }
+  EXPECT_FALSE(log.back().contains("outcome"));
+  const auto summary = nlohmann::json::parse(testing::read_bytes(out / "summary.json"));
+  const auto& counted = summary["pulls"];
+  EXPECT_EQ(counted["wasted"].get<int>(), wasted);
+  EXPECT_EQ(counted["harmful"].get<int>(), harmful);
+  EXPECT_EQ(counted["improved"].get<int>() + counted["wasted"].get<int>() + counted["setback"].get<int>() +
+                counted["harmful"].get<int>(), pulls);
+  EXPECT_EQ(counted["unknown"].get<int>(), 0);  // the scene is calibrated
 }
 
 TEST_F(SmallClothEpisode, EveryIterationIsLoggedWithTheSchemaOfDesign) {

@@ -152,7 +152,7 @@ TEST(SignTest, MatchesTheBinomialByHand) {
 }
 
 BenchmarkEpisode episode(const std::string& method, const std::string& experiment, std::vector<double> global) {
-  return {method, experiment, global, global, global, {}};
+  return {method, experiment, global, global, global, {}, 0, 0.0, {}};
 }
 
 TEST(BenchmarkStatistics, PairedComparisonSeesTheFasterMethod) {

@@ -28,7 +28,7 @@ TEST(SceneMassSpring, EmptyFileGivesTheDocumentedDefaults) {
   EXPECT_DOUBLE_EQ(p.bending_limit, 1.0);
   EXPECT_EQ(p.limit_iterations, 20);
   EXPECT_EQ(p.contact_passes, 2);
-  EXPECT_EQ(p.integrator, "implicit");
+  EXPECT_EQ(p.integrator, MassSpringIntegrator::implicit_euler);
   EXPECT_EQ(p.substeps, 0);
   EXPECT_EQ(p.cg_iterations, 200);
   EXPECT_DOUBLE_EQ(p.cg_tolerance, 1e-4);
@@ -58,7 +58,7 @@ TEST(SceneMassSpring, ReadsGivenValues) {
       "  contact_passes: 3\n"
       "  integrator: explicit\n  substeps: 12\n  cg_iterations: 40\n  cg_tolerance: 0.001\n",
       "s.yaml");
-  EXPECT_EQ(scene.sim.backend, "massspring");
+  EXPECT_EQ(scene.sim.backend, SimBackend::massspring);
   const MassSpringParams& p = scene.massspring;
   EXPECT_EQ(p.structural_stiffness, 50.0);
   EXPECT_EQ(p.shear_stiffness, 0.0);
@@ -68,7 +68,7 @@ TEST(SceneMassSpring, ReadsGivenValues) {
   EXPECT_DOUBLE_EQ(p.bending_limit, 0.9);
   EXPECT_EQ(p.limit_iterations, 0);
   EXPECT_EQ(p.contact_passes, 3);
-  EXPECT_EQ(p.integrator, "explicit");
+  EXPECT_EQ(p.integrator, MassSpringIntegrator::symplectic_euler);
   EXPECT_EQ(p.substeps, 12);
   EXPECT_EQ(p.cg_iterations, 40);
   EXPECT_DOUBLE_EQ(p.cg_tolerance, 0.001);

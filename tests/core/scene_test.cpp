@@ -21,7 +21,7 @@ TEST(Scene, EmptyFileGivesTheDocumentedDefaults) {
   EXPECT_EQ(scene.cloth.resolution[0], 40);
   EXPECT_DOUBLE_EQ(scene.cloth.mass, 0.1);
   EXPECT_DOUBLE_EQ(scene.table.friction, 0.8);
-  EXPECT_EQ(scene.sim.backend, "bullet");
+  EXPECT_EQ(scene.sim.backend, SimBackend::bullet);
   EXPECT_FALSE(scene.planner.halt_global_flatness.has_value());
 }
 

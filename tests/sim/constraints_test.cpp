@@ -152,17 +152,17 @@ TEST(Constraints, ClothLinksAreTheExplicitListWhenPresent) {
 TEST(Constraints, ConstraintsNamingMissingNodesAreRejectedBySimulators) {
   ClothState state = small_cloth(4);
   state.constraints = {{0, 16, 0.02, SpringKind::kShear}};  // 16 nodes: 0..15
-  for (const char* backend : {"bullet", "massspring"}) {
+  for (const SimBackend backend : {SimBackend::bullet, SimBackend::massspring}) {
     Scene scene = default_scene();
     scene.sim.backend = backend;
-    EXPECT_THROW(make_simulator(scene, state), InputError) << backend;
+    EXPECT_THROW(make_simulator(scene, state), InputError) << name_of(backend);
   }
 }
 
 /// Mean length of the grid's structural links after `duration` s of free flight (no table, no
 /// friction), relative to the grid spacing, when the springs loaded are the grid's own with
 /// rest lengths scaled by `rest_scale`.
-double mean_structural_ratio_after_flight(const std::string& backend, double rest_scale, double duration) {
+double mean_structural_ratio_after_flight(SimBackend backend, double rest_scale, double duration) {
   Scene scene = default_scene();
   scene.sim.backend = backend;
   scene.cloth.resolution = {12, 12};
@@ -186,9 +186,9 @@ double mean_structural_ratio_after_flight(const std::string& backend, double res
 TEST(Constraints, BothBackendsSimulateTheLoadedSpringsNotTheGrid) {
   // Loaded rest lengths 20 % shorter than the grid's: the cloth contracts to them in flight. With
   // the grid's own lengths it keeps its size, so the test fails if the list were ignored.
-  for (const char* backend : {"bullet", "massspring"}) {
-    EXPECT_NEAR(mean_structural_ratio_after_flight(backend, 1.0, 0.2), 1.0, 0.01) << backend;
-    EXPECT_NEAR(mean_structural_ratio_after_flight(backend, 0.8, 0.2), 0.8, 0.03) << backend;
+  for (const SimBackend backend : {SimBackend::bullet, SimBackend::massspring}) {
+    EXPECT_NEAR(mean_structural_ratio_after_flight(backend, 1.0, 0.2), 1.0, 0.01) << name_of(backend);
+    EXPECT_NEAR(mean_structural_ratio_after_flight(backend, 0.8, 0.2), 0.8, 0.03) << name_of(backend);
   }
 }
 

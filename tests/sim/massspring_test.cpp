@@ -22,7 +22,7 @@ using fixtures::kG;
 /// The default scene on the massspring backend, with a cloth of `nodes` × `nodes` (same size
 /// and mass as the default): fewer nodes keep the tests fast where the physics allows.
 Scene massspring_scene(int nodes = 40) {
-  Scene scene = fixtures::scene_for("massspring");
+  Scene scene = fixtures::scene_for(SimBackend::massspring);
   scene.cloth.resolution = {nodes, nodes};
   return scene;
 }
@@ -279,12 +279,10 @@ TEST(MassSpringDeterminism, TwoSimulatorsFromTheSameStateAgreeBitForBit) {
   EXPECT_NE(sa.mesh.positions[0], start.mesh.positions[0]);
 }
 
-TEST(MassSpringBackend, UnknownBackendAndBulletContactAreInputErrors) {
+// (An unknown backend name is refused where it is read: scene_test.cpp, cli_test.cpp.)
+TEST(MassSpringBackend, BulletContactIsAnInputError) {
   Scene scene = massspring_scene(10);
-  scene.sim.contact = "bullet";
-  EXPECT_THROW(make_simulator(scene, flat_cloth(scene, 0.0)), InputError);
-  scene.sim.contact = "coulomb";
-  scene.sim.backend = "physx";
+  scene.sim.contact = TableContact::bullet;
   EXPECT_THROW(make_simulator(scene, flat_cloth(scene, 0.0)), InputError);
 }
 
@@ -303,7 +301,7 @@ TEST(MassSpringBackend, ExplicitIntegratorBeyondItsStabilityLimitStopsWithASimul
   // report it as SimulationError (not run on, not fail elsewhere). With its automatic substeps
   // the same motion runs through.
   Scene scene = massspring_scene(20);
-  scene.massspring.integrator = "explicit";
+  scene.massspring.integrator = MassSpringIntegrator::symplectic_euler;
   scene.massspring.substeps = 2;
   // The paper's per-spring constants: this is about the integrator's stability limit.
   scene.massspring.structural_stiffness = 300;
@@ -319,7 +317,7 @@ TEST(MassSpringBackend, ExplicitIntegratorBeyondItsStabilityLimitStopsWithASimul
 
 TEST(MassSpringBackend, ExplicitIntegratorIsStableWithItsAutomaticSubsteps) {
   Scene scene = massspring_scene(20);
-  scene.massspring.integrator = "explicit";
+  scene.massspring.integrator = MassSpringIntegrator::symplectic_euler;
   auto sim = make_simulator(scene, flat_cloth(scene, 0.05));
   const SettleResult settled = settle(*sim, scene.sim);
   EXPECT_GT(sim_detail::massspring_stats(*sim)->substeps, 1);

@@ -146,7 +146,7 @@ TEST(BendingEnergy, ConvergesWithTheMesh) {
 // The cantilever: a bending length that is the material's, not the mesh's or the solver's
 
 /// 20 µN·m at 0.4 kg/m² (the default cloth's weight): c = (G/w)^(1/3) ≈ 17.2 mm.
-Scene cantilever_scene(const std::string& backend) {
+Scene cantilever_scene(SimBackend backend) {
   Scene scene = default_scene();
   scene.sim.backend = backend;
   scene.cloth.fabric.bending_rigidity = 20e-6;
@@ -161,17 +161,17 @@ void expect_bending_length(const Scene& scene, const CantileverSetup& setup, con
 }
 
 TEST(Cantilever, BulletBendingLengthIsTheMaterialsAtThreeResolutions) {
-  const Scene scene = cantilever_scene("bullet");
+  const Scene scene = cantilever_scene(SimBackend::bullet);
   for (auto [along, across] : {std::pair{20, 3}, std::pair{40, 5}, std::pair{80, 9}}) {
     expect_bending_length(scene, {along, across}, std::to_string(along) + "×" + std::to_string(across));
   }
 }
 
 TEST(Cantilever, BulletBendingLengthDoesNotDependOnTimestepOrIterations) {
-  Scene scene = cantilever_scene("bullet");
+  Scene scene = cantilever_scene(SimBackend::bullet);
   scene.sim.timestep = 1.0 / 480;
   expect_bending_length(scene, {}, "dt 1/480");
-  scene = cantilever_scene("bullet");
+  scene = cantilever_scene(SimBackend::bullet);
   scene.sim.solver_iterations = 10;
   expect_bending_length(scene, {}, "10 iterations");
   scene.sim.solver_iterations = 100;
@@ -179,7 +179,7 @@ TEST(Cantilever, BulletBendingLengthDoesNotDependOnTimestepOrIterations) {
 }
 
 TEST(Cantilever, MassSpringBendingLengthIsTheMaterialsAtThreeResolutions) {
-  Scene scene = cantilever_scene("massspring");
+  Scene scene = cantilever_scene(SimBackend::massspring);
   // Fine strips have sub-milligram nodes on N/m springs: the solve must converge further than
   // the default 1e-4 for the bending to come through (docs/massspring.md).
   scene.massspring.cg_tolerance = 1e-7;
@@ -195,7 +195,7 @@ TEST(Cantilever, MassSpringBendingLengthIsTheMaterialsAtThreeResolutions) {
 TEST(AirDrag, FallingSheetReachesTheFlatPlatesTerminalVelocity) {
   // A horizontal sheet falling flat: m g = ½ ρ C_d A v², v = √(2 m g / (ρ C_d A)) = 2.33 m/s
   // for 0.4 kg/m² and C_d = 1.2. The sheet stays flat while it falls (edges included).
-  for (const std::string backend : {"bullet", "massspring"}) {
+  for (const SimBackend backend : {SimBackend::bullet, SimBackend::massspring}) {
     Scene scene = default_scene();
     scene.sim.backend = backend;
     scene.cloth.resolution = {12, 12};
@@ -206,14 +206,14 @@ TEST(AirDrag, FallingSheetReachesTheFlatPlatesTerminalVelocity) {
     run_for(*sim, 2.5);  // about 7 time constants v_t / g
     double vz = 0;
     for (const auto& v : sim->state().velocities) vz += v.z() / double(sim->state().size());
-    EXPECT_NEAR(-vz, terminal, 0.05 * terminal) << backend;
+    EXPECT_NEAR(-vz, terminal, 0.05 * terminal) << name_of(backend);
   }
 }
 
 TEST(Damping, ClothSlidesDownAFrictionlessSlopeAtGSinTheta) {
   // Internal damping acts on deformation only, air drag on motion along the normal: neither
   // slows a sheet sliding in its own plane. s = g sin θ t² / 2 within 2 %.
-  for (const std::string backend : {"bullet", "massspring"}) {
+  for (const SimBackend backend : {SimBackend::bullet, SimBackend::massspring}) {
     Scene scene = default_scene();
     scene.sim.backend = backend;
     scene.table.tilt_deg = 15;
@@ -223,7 +223,7 @@ TEST(Damping, ClothSlidesDownAFrictionlessSlopeAtGSinTheta) {
     run_for(*sim, 0.5);
     const double travelled = (fixtures::centre(sim->state()) - start).norm();
     const double expected = 0.5 * kG * std::sin(15 * M_PI / 180) * 0.25;
-    EXPECT_NEAR(travelled, expected, 0.02 * expected) << backend;
+    EXPECT_NEAR(travelled, expected, 0.02 * expected) << name_of(backend);
   }
 }
 
@@ -245,7 +245,7 @@ TEST(Membrane, HangingKnitStretchesAsItsStiffnessSays) {
   // Mass-spring: a 0.3 m knit strip (60 N/m) hung by its top row stretches under its own
   // weight by ε(s) = w s / Y at depth s below the free end: the top link by w L / Y ≈ 0.9 %.
   Scene scene = default_scene();
-  scene.sim.backend = "massspring";
+  scene.sim.backend = SimBackend::massspring;
   scene.cloth.material = "knit";
   scene.cloth.fabric = find_fabric_preset("knit")->material;
   scene.cloth.size = {0.1, 0.3};

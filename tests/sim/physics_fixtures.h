@@ -18,7 +18,7 @@ namespace clothloop::fixtures {
 constexpr double kG = 9.81;
 
 /// The default scene on the given backend.
-inline Scene scene_for(const std::string& backend) {
+inline Scene scene_for(SimBackend backend) {
   Scene scene = default_scene();
   scene.sim.backend = backend;
   return scene;

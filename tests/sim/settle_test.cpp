@@ -37,7 +37,9 @@ class ScriptedSimulator final : public ClothSimulator {
   Path path_;
 };
 
-class SettleRule : public ::testing::TestWithParam<std::string> {
+void PrintTo(SettleRule rule, std::ostream* out) { *out << name_of(rule); }
+
+class SettleRuleTest : public ::testing::TestWithParam<SettleRule> {
  protected:
   Scene scene() const {
     Scene s = default_scene();
@@ -51,7 +53,7 @@ class SettleRule : public ::testing::TestWithParam<std::string> {
 };
 
 // One node sliding at twice the speed limit, the rest still: not settled, however long.
-TEST_P(SettleRule, ASlidingNodeIsNotSettled) {
+TEST_P(SettleRuleTest, ASlidingNodeIsNotSettled) {
   const Scene s = scene();
   const ClothState flat = flat_cloth(s, 0.0);
   const double v = 2 * s.sim.settle_speed;
@@ -65,7 +67,7 @@ TEST_P(SettleRule, ASlidingNodeIsNotSettled) {
 }
 
 // A slow slide just above the limit, with jitter on top, is not settled either.
-TEST_P(SettleRule, ASlideUnderJitterIsNotSettled) {
+TEST_P(SettleRuleTest, ASlideUnderJitterIsNotSettled) {
   const Scene s = scene();
   const ClothState flat = flat_cloth(s, 0.0);
   const double v = 1.2 * s.sim.settle_speed, dt = s.sim.timestep;
@@ -79,7 +81,7 @@ TEST_P(SettleRule, ASlideUnderJitterIsNotSettled) {
 
 // Nodes at rest but jittering with the step (period 2) in tight contacts: settled within two
 // windows and a step for `means`, within a window and a step for `pairs`.
-TEST_P(SettleRule, PeriodTwoJitterAtRestSettlesPromptly) {
+TEST_P(SettleRuleTest, PeriodTwoJitterAtRestSettlesPromptly) {
   const Scene s = scene();
   const ClothState flat = flat_cloth(s, 0.0);
   const double dt = s.sim.timestep;
@@ -89,12 +91,12 @@ TEST_P(SettleRule, PeriodTwoJitterAtRestSettlesPromptly) {
   });
   const SettleResult r = settle(sim, s.sim);
   EXPECT_TRUE(r.settled);
-  const double windows = GetParam() == "means" ? 2 : 1;
+  const double windows = GetParam() == SettleRule::means ? 2 : 1;
   EXPECT_LE(r.duration_s, windows * s.sim.settle_window + 2 * dt);
 }
 
 // A cloth that slides and then stops: never settled while it slides, settled soon after.
-TEST_P(SettleRule, SettlesOnlyAfterTheSlideStops) {
+TEST_P(SettleRuleTest, SettlesOnlyAfterTheSlideStops) {
   const Scene s = scene();
   const ClothState flat = flat_cloth(s, 0.0);
   const double v = 0.05, stop = 0.6, dt = s.sim.timestep;
@@ -105,12 +107,13 @@ TEST_P(SettleRule, SettlesOnlyAfterTheSlideStops) {
   EXPECT_TRUE(r.settled);
   // Mean speed below the limit needs the moving part of the window to be short: the cloth
   // must have stopped for all but settle_speed/v of the window (the newer one for means).
-  const double windows = GetParam() == "means" ? 2 : 1;
+  const double windows = GetParam() == SettleRule::means ? 2 : 1;
   EXPECT_GT(r.duration_s, stop + s.sim.settle_window * (1 - s.sim.settle_speed / v) - dt);
   EXPECT_LE(r.duration_s, stop + windows * s.sim.settle_window + s.sim.settle_window + 2 * dt);
 }
 
-INSTANTIATE_TEST_SUITE_P(Rules, SettleRule, ::testing::Values("means", "pairs"));
+INSTANTIATE_TEST_SUITE_P(Rules, SettleRuleTest, ::testing::Values(SettleRule::means, SettleRule::pairs),
+                         [](const auto& info) { return std::string(name_of(info.param)); });
 
 // Jitter of period 3 and 5 steps (tight contacts of crumpled states jitter by up to 3 mm a
 // step) is motion to `pairs` but not to `means`, which settles within two windows and a step.
@@ -124,12 +127,12 @@ TEST(SettleMeans, LongerPeriodJitterAtRestSettles) {
                    : (i % 7 == 1) ? 2.5e-3 * std::sin(2 * M_PI * double(k) / 5.0) : 0.0;
     return flat.mesh.positions[size_t(i)] + Eigen::Vector3d(a, 0, 0.5 * a);
   };
-  s.sim.settle_rule = "means";
+  s.sim.settle_rule = SettleRule::means;
   ScriptedSimulator means(flat, dt, path);
   const SettleResult r = settle(means, s.sim);
   EXPECT_TRUE(r.settled);
   EXPECT_LE(r.duration_s, 2 * s.sim.settle_window + 2 * dt);
-  s.sim.settle_rule = "pairs";
+  s.sim.settle_rule = SettleRule::pairs;
   ScriptedSimulator pairs(flat, dt, path);
   EXPECT_FALSE(settle(pairs, s.sim).settled);
 }

@@ -19,7 +19,7 @@ TEST(CrumpleIntegrity, ThreeDropsLeaveNoIntersectingTriangles) {
 
 TEST(CrumpleIntegrity, MassSpringThreeDropsLeaveNoIntersectingTriangles) {
   Scene scene = default_scene();
-  scene.sim.backend = "massspring";
+  scene.sim.backend = SimBackend::massspring;
   const StateReport r = crumple_and_inspect(scene, 3, 1);
   EXPECT_EQ(r.intersecting_triangle_pairs, 0);
 }

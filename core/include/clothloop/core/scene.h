@@ -39,11 +39,39 @@ enum class PullMode {
   force,  ///< the paper's: a force of the planned magnitude for gripper.force_duration
 };
 
+/// The simulator that integrates the cloth (sim.backend, `--backend`).
+enum class SimBackend {
+  bullet,      ///< Bullet's classic soft body with clothloop's contact layer (docs/simulation.md)
+  massspring,  ///< the paper's own mass-spring simulator (docs/massspring.md)
+};
+
+/// Who resolves cloth–table contact on the Bullet backend (sim.contact).
+enum class TableContact {
+  coulomb,  ///< clothloop's contact layer: exact Coulomb friction (docs/contact.md)
+  bullet,   ///< Bullet's own rigid contact, for comparison (mass-spring refuses it)
+};
+
+/// How node speed is measured for settling (sim.settle_rule, docs/simulation.md "Settling").
+enum class SettleRule {
+  means,  ///< each node's mean position over the last window against its mean over the one before
+  pairs,  ///< positions averaged over two steps, compared a window apart (the rule before issue 13)
+};
+
+/// How the mass-spring backend integrates (massspring.integrator).
+enum class MassSpringIntegrator {
+  implicit_euler,    ///< "implicit": backward Euler, one CG solve per step (Baraff and Witkin 1998)
+  symplectic_euler,  ///< "explicit": symplectic Euler substeps under the stability bound
+};
+
 /// The name of a choice, as YAML and the command line write it.
 std::string_view name_of(SensorNoise value);
 std::string_view name_of(DepthSource value);
 std::string_view name_of(PlannerMethod value);
 std::string_view name_of(PullMode value);
+std::string_view name_of(SimBackend value);
+std::string_view name_of(TableContact value);
+std::string_view name_of(SettleRule value);
+std::string_view name_of(MassSpringIntegrator value);
 
 /// The choice called `name`; nothing if no value has that name. Defined for the enums above.
 template <typename Choice>
@@ -95,17 +123,15 @@ struct TableParams {
 
 /// Time stepping and solver options.
 struct SimParams {
-  std::string backend = "bullet";     ///< bullet | massspring
-  std::string contact = "coulomb";    ///< coulomb (clothloop's contact layer) | bullet (Bullet's own)
+  SimBackend backend = SimBackend::bullet;
+  TableContact contact = TableContact::coulomb;
   double timestep = 1.0 / 240.0;      ///< s
   int solver_iterations = 30;         ///< Bullet position iterations per step
   double settle_speed = 0.005;        ///< m/s: settled when every node is slower than this...
   double settle_window = 0.1;         ///< ...for this long (s)
-  /// How node speed is measured for settling (docs/simulation.md "Settling"): `means` (each
-  /// node's mean position over the last window against its mean over the window before, so
-  /// contact jitter of any period up to the window cancels) or `pairs` (positions averaged
-  /// over two steps, compared a window apart: the rule before issue 13).
-  std::string settle_rule = "means";
+  /// How node speed is measured for settling: `means` lets contact jitter of any period up to
+  /// the window cancel (docs/simulation.md "Settling").
+  SettleRule settle_rule = SettleRule::means;
   double settle_max_time = 2.0;       ///< s: give up settling after this
   std::uint64_t seed = 1;
 };
@@ -169,7 +195,7 @@ struct MassSpringParams {
   int limit_iterations = 20;            ///< strain-limiting passes per step; 0 = no band
   /// Band-then-contact passes per step (1 = one contact pass, as the Bullet backend does).
   int contact_passes = 2;
-  std::string integrator = "implicit";  ///< implicit (CG solve) | explicit (symplectic Euler substeps)
+  MassSpringIntegrator integrator = MassSpringIntegrator::implicit_euler;
   int substeps = 0;                     ///< explicit only; 0 = from the stability bound
   int cg_iterations = 200;              ///< implicit only: most conjugate-gradient iterations per step
   double cg_tolerance = 1e-4;           ///< implicit only: relative residual that ends the solve

@@ -55,7 +55,7 @@ struct DragCheck {
 };
 
 struct PhysicalChecks {
-  std::string backend;
+  SimBackend backend = SimBackend::bullet;
   RestCheck rest;
   FrictionCheck friction;
   FoldCheck fold;
