@@ -314,7 +314,8 @@ std::optional<double> execute_pull(ClothSimulator& sim, const Scene& scene, cons
   const double distance = Table(scene.table).distance_inside({from.x(), from.y(), 0.0},
                                                              {action.direction.x(), action.direction.y(), 0.0},
                                                              action.distance);
-  execute_drag(sim, scene.gripper, thickness, from, scene.gripper.lift_height, distance * action.direction, observer);
+  execute_drag(sim, scene.gripper, thickness, from, action.lift.value_or(scene.gripper.lift_height),
+               distance * action.direction, observer);
   return distance;
 }
 

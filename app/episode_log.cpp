@@ -17,7 +17,7 @@ json pair(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
 
 json action_json(const LoggedAction& logged) {
   const Action& a = logged.action;
-  return {{"method", std::string(name_of(a.method))},
+  json out = {{"method", std::string(name_of(a.method))},
           {"mode", std::string(name_of(logged.mode))},
           {"grasp_px", pair(a.grasp_px)},
           {"grasp_xy", pair(a.grasp_xy)},
@@ -25,6 +25,8 @@ json action_json(const LoggedAction& logged) {
           {"force_n", a.force},
           {"distance_m", a.distance},
           {"wrinkle_rank", a.wrinkle_rank}};
+  if (a.lift) out["lift_m"] = *a.lift;
+  return out;
 }
 
 FlatnessValue flatness_value(const json& value, const std::string& where) {
@@ -44,6 +46,7 @@ LoggedAction action_from_json(const json& value, const std::string& where) {
   a.force = f.get<double>("force_n");
   a.distance = f.get<double>("distance_m");
   a.wrinkle_rank = f.get<int>("wrinkle_rank");
+  a.lift = f.optional<double>("lift_m");
   return logged;
 }
 

@@ -138,8 +138,8 @@ struct EpisodeRecorder::File {
   std::vector<int> iteration, wrinkle_rank, intersecting_pairs, settled;
   std::vector<double> global_raw, global_normalised, local_raw, local_normalised, coverage_raw, coverage_normalised;
   std::vector<double> coverage_mesh, sim_time_s, max_strain;
-  std::vector<double> grasp_px, grasp_xy, direction, distance_m, force_n, executed_distance_m, grasp_travel_m,
-      grasp_error_m;
+  std::vector<double> grasp_px, grasp_xy, direction, distance_m, force_n, lift_m, executed_distance_m,
+      grasp_travel_m, grasp_error_m;
 
   ~File() {
     if (id >= 0) H5Fclose(id);
@@ -218,6 +218,7 @@ void EpisodeRecorder::add(const cv::Mat1f& depth_m, const cv::Mat3b& bgr, const 
   append_pair(f.direction, a ? a->direction : none);
   f.distance_m.push_back(a ? a->distance : kNone);
   f.force_n.push_back(a ? a->force : kNone);
+  f.lift_m.push_back(a && a->lift ? *a->lift : kNone);
   f.wrinkle_rank.push_back(a ? a->wrinkle_rank : -1);
   f.executed_distance_m.push_back(record.drag_distance_m.value_or(kNone));
   append_pair(f.grasp_travel_m, record.outcome ? record.outcome->grasp_travel : none);
@@ -248,6 +249,7 @@ void EpisodeRecorder::finish(const std::string& halt_reason) {
   write_series(action, "direction", f.direction, 2);
   write_series(action, "distance_m", f.distance_m);
   write_series(action, "force_n", f.force_n);
+  write_series(action, "lift_m", f.lift_m);
   write_series(action, "wrinkle_rank", f.wrinkle_rank);
   write_series(action, "executed_distance_m", f.executed_distance_m);
   write_series(action, "grasp_travel_m", f.grasp_travel_m, 2);

@@ -40,6 +40,11 @@ struct NameTable<PullMode> {
 };
 
 template <>
+struct NameTable<PullSizing> {
+  static constexpr std::pair<PullSizing, const char*> entries[] = {{PullSizing::strength, "strength"},
+                                                                   {PullSizing::slack, "slack"}};
+};
+template <>
 struct NameTable<SimBackend> {
   static constexpr std::pair<SimBackend, const char*> entries[] = {{SimBackend::bullet, "bullet"},
                                                                    {SimBackend::massspring, "massspring"}};
@@ -314,6 +319,7 @@ void read_crumple(Section s, CrumpleParams& p) {
 void read_planner(Section s, PlannerParams& p) {
   s.read_choice("method", p.method);
   s.read_choice("mode", p.mode);
+  s.read_choice("pull_sizing", p.pull_sizing);
   s.read("force_min", p.force_min);
   s.read("force_max", p.force_max);
   s.read("score_for_max", p.score_for_max);
@@ -340,6 +346,7 @@ std::string_view name_of(SensorNoise value) { return table_name(value); }
 std::string_view name_of(DepthSource value) { return table_name(value); }
 std::string_view name_of(PlannerMethod value) { return table_name(value); }
 std::string_view name_of(PullMode value) { return table_name(value); }
+std::string_view name_of(PullSizing value) { return table_name(value); }
 std::string_view name_of(SimBackend value) { return table_name(value); }
 std::string_view name_of(TableContact value) { return table_name(value); }
 std::string_view name_of(SettleRule value) { return table_name(value); }
@@ -375,6 +382,7 @@ CLOTHLOOP_CHOICE(SensorNoise)
 CLOTHLOOP_CHOICE(DepthSource)
 CLOTHLOOP_CHOICE(PlannerMethod)
 CLOTHLOOP_CHOICE(PullMode)
+CLOTHLOOP_CHOICE(PullSizing)
 CLOTHLOOP_CHOICE(SimBackend)
 CLOTHLOOP_CHOICE(TableContact)
 CLOTHLOOP_CHOICE(SettleRule)

@@ -59,16 +59,38 @@ std::vector<Eigen::Vector2i> border_pixels(const HeightMap& map) {
   return border;
 }
 
-/// Completes an action from its grasp pixel, image pull direction and strength in [0, 1]:
-/// world grasp point and direction, force and drag distance, and the pull's end pixel.
-Action make_action(const HeightMap& map, const PlannerParams& params, PlannerMethod method,
-                   const Eigen::Vector2d& grasp_px, const Eigen::Vector2d& direction_px, double strength) {
+/// How strong, long and high a pull is.
+struct PullSize {
+  double force = 0.0, distance = 0.0;
+  std::optional<double> lift;
+};
+
+/// The paper's rule: force and distance linear in a strength in [0, 1].
+PullSize size_from_strength(const PlannerParams& params, double strength) {
+  strength = std::clamp(strength, 0.0, 1.0);
+  return {params.force_min + (params.force_max - params.force_min) * strength,
+          params.pull_min + (params.pull_max - params.pull_min) * strength, std::nullopt};
+}
+
+/// `pull_sizing: slack`: the drag takes out the cloth the wrinkle holds (within [pull_min,
+/// pull_max]), carried over the ridge; the force is in the same proportion between its bounds.
+PullSize size_from_slack(const PlannerParams& params, const WrinkleSlack& slack) {
+  const double span = params.pull_max - params.pull_min;
+  PullSize size = size_from_strength(params, span > 0 ? (slack.slack_m - params.pull_min) / span : 1.0);
+  size.lift = std::min(slack.height_m + kSlackLiftClearance, kMaxSlackLift);
+  return size;
+}
+
+/// Completes an action from its grasp pixel, image pull direction and size: world grasp point
+/// and direction, and the pull's end pixel.
+Action make_action(const HeightMap& map, PlannerMethod method, const Eigen::Vector2d& grasp_px,
+                   const Eigen::Vector2d& direction_px, const PullSize& size) {
   Action a;
   a.method = method;
   a.grasp_px = grasp_px;
-  strength = std::clamp(strength, 0.0, 1.0);
-  a.force = params.force_min + (params.force_max - params.force_min) * strength;
-  a.distance = params.pull_min + (params.pull_max - params.pull_min) * strength;
+  a.force = size.force;
+  a.distance = size.distance;
+  a.lift = size.lift;
   const double h = height_at(map, grasp_px);
   const Eigen::Vector3d grasp = pixel_to_world(map, grasp_px, h);
   const Eigen::Vector3d ahead = pixel_to_world(map, grasp_px + 10.0 * direction_px, h);
@@ -96,11 +118,21 @@ std::vector<Action> bisector_pulls(const HeightMap& map, const Wrinkle& wrinkle,
   double walked_plus = 0, walked_minus = 0;
   const Eigen::Vector2d border_plus = walk_to_border(map, wrinkle.centre_px, across, walked_plus);
   const Eigen::Vector2d border_minus = walk_to_border(map, wrinkle.centre_px, -across, walked_minus);
-  const double strength = pull_strength(wrinkle, method, params);
-  Action plus = make_action(map, params, method, border_plus, across, strength);
-  Action minus = make_action(map, params, method, border_minus, -across, strength);
+  const PullSize size = params.pull_sizing == PullSizing::slack
+                            ? size_from_slack(params, wrinkle_slack(wrinkle, map))
+                            : size_from_strength(params, pull_strength(wrinkle, method, params));
+  Action plus = make_action(map, method, border_plus, across, size);
+  Action minus = make_action(map, method, border_minus, -across, size);
   if (walked_plus <= walked_minus) return {plus, minus};
   return {minus, plus};
+}
+
+/// The p-quantile (0–1) of `values` (reordered); 0 for none.
+double quantile(std::vector<double>& values, double p) {
+  if (values.empty()) return 0.0;
+  const auto k = values.begin() + std::ptrdiff_t(std::lround(p * double(values.size() - 1)));
+  std::nth_element(values.begin(), k, values.end());
+  return *k;
 }
 
 /// Whether the camera sees the table or the cloth at world point `p` (on the table plane):
@@ -129,6 +161,36 @@ double reachable_distance(const HeightMap& map, const Action& a, double wanted, 
 
 WrinkleMethod wrinkle_method_of(PlannerMethod method) {
   return method == PlannerMethod::clustering ? WrinkleMethod::clustering : WrinkleMethod::geometry;
+}
+
+
+WrinkleSlack wrinkle_slack(const Wrinkle& wrinkle, const HeightMap& map) {
+  WrinkleSlack s;
+  if (wrinkle.height_mm && wrinkle.width_mm) {
+    s.height_m = *wrinkle.height_mm / 1000.0;
+    s.width_m = *wrinkle.width_mm / 1000.0;
+  } else {
+    // Crest: the 90th percentile of the wrinkle's pixels; base: the 10th percentile of the
+    // cloth around it (its bounding box grown by its width each way), so the valleys that
+    // clustering leaves out of the wrinkle still count.
+    const double width_px = double(wrinkle.pixel_count) / std::max(wrinkle.length_px, 1.0);
+    std::vector<double> crest, around;
+    Eigen::Vector2i low = wrinkle.ridge_px.empty() ? Eigen::Vector2i(0, 0) : wrinkle.ridge_px.front(), high = low;
+    for (const auto& px : wrinkle.ridge_px) {
+      low = low.cwiseMin(px), high = high.cwiseMax(px);
+      const float h = map.height_mm(px.y(), px.x());
+      if (std::isfinite(h)) crest.push_back(double(h));
+    }
+    const int grow = int(std::ceil(width_px));
+    for (int v = std::max(low.y() - grow, 0); v <= std::min(high.y() + grow, map.height_mm.rows - 1); ++v)
+      for (int u = std::max(low.x() - grow, 0); u <= std::min(high.x() + grow, map.height_mm.cols - 1); ++u)
+        if (map.mask(v, u) && std::isfinite(map.height_mm(v, u))) around.push_back(double(map.height_mm(v, u)));
+    s.height_m = (quantile(crest, 0.9) - quantile(around, 0.1)) / 1000.0;
+    s.width_m = width_px * map.mm_per_px / 1000.0;
+  }
+  s.height_m = std::max(s.height_m, 0.0), s.width_m = std::max(s.width_m, 0.0);
+  s.slack_m = 2.0 * std::hypot(s.width_m / 2.0, s.height_m) - s.width_m;
+  return s;
 }
 
 double pull_strength(const Wrinkle& wrinkle, PlannerMethod method, const PlannerParams& params) {
@@ -178,7 +240,8 @@ std::optional<Action> plan_random(const HeightMap& map, const PlannerParams& par
   std::mt19937_64 rng(seed);
   const Eigen::Vector2d grasp = border[size_t(rng() % border.size())].cast<double>();
   const double strength = double(rng() >> 11) * 0x1.0p-53;
-  return make_action(map, params, PlannerMethod::random, grasp, away_from(mask_centroid(map), grasp), strength);
+  return make_action(map, PlannerMethod::random, grasp, away_from(mask_centroid(map), grasp),
+                     size_from_strength(params, strength));
 }
 
 std::optional<Action> plan_corner(const HeightMap& map, const PlannerParams& params) {
@@ -188,7 +251,8 @@ std::optional<Action> plan_corner(const HeightMap& map, const PlannerParams& par
     return height_at(map, a.template cast<double>()) < height_at(map, b.template cast<double>());
   });
   const Eigen::Vector2d grasp = highest->cast<double>();
-  return make_action(map, params, PlannerMethod::corner, grasp, away_from(mask_centroid(map), grasp), 1.0);
+  return make_action(map, PlannerMethod::corner, grasp, away_from(mask_centroid(map), grasp),
+                     size_from_strength(params, 1.0));
 }
 
 }  // namespace clothloop

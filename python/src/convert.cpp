@@ -154,6 +154,7 @@ py::dict action_to_python(const Action& action) {
   d["direction"] = py::make_tuple(action.direction.x(), action.direction.y());
   d["distance"] = action.distance;
   d["force"] = action.force;
+  if (action.lift) d["lift"] = *action.lift;
   d["pull_end_px"] = py::make_tuple(action.pull_end_px.x(), action.pull_end_px.y());
   d["method"] = std::string(name_of(action.method));
   d["wrinkle_rank"] = action.wrinkle_rank;

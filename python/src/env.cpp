@@ -280,8 +280,9 @@ Action FlattenEnv::parse_action(const py::object& action) const {
       else if (name == "direction") a.direction = finite_pair(value, "action['direction']"), has_direction = true;
       else if (name == "distance") a.distance = finite_number(value, "action['distance']"), has_distance = true;
       else if (name == "force") force = finite_number(value, "action['force']");
+      else if (name == "lift") a.lift = finite_number(value, "action['lift']");
       else if (name == "pull_end_px" || name == "method" || name == "wrinkle_rank") continue;  // plan()'s extras
-      else throw InputError("action: unknown key '" + name + "' (grasp_xy or grasp_px, direction, distance, force)");
+      else throw InputError("action: unknown key '" + name + "' (grasp_xy or grasp_px, direction, distance, force, lift)");
     }
     if (!has_xy && !has_px) throw InputError("action: needs 'grasp_xy' (m) or 'grasp_px' (pixel)");
     if (!has_direction) throw InputError("action: needs 'direction'");
@@ -320,6 +321,8 @@ Action FlattenEnv::parse_action(const py::object& action) const {
   if (a.distance < 0 || a.distance > planner.pull_max)
     throw InputError("action: distance = " + std::to_string(a.distance) + " m is outside [0, planner.pull_max = " +
                      std::to_string(planner.pull_max) + "] m");
+  if (a.lift && (*a.lift <= 0 || *a.lift > 0.5))
+    throw InputError("action: lift = " + std::to_string(*a.lift) + " m is outside (0, 0.5] m");
   const double norm = a.direction.norm();
   if (!(norm > 1e-9)) throw InputError("action: direction must not be zero");
   // A unit direction (as plan() returns it) is used exactly as given, bit for bit.

@@ -6,3 +6,7 @@ clothloop_test(planner_tests
 clothloop_test(pull_strength_tests
   SOURCES pull_strength_test.cpp
   LIBS clothloop_planner)
+# Pull sizing by the wrinkle's slack (issue 15): both analyses of four rendered ridges (seconds).
+clothloop_test(pull_sizing_tests
+  SOURCES pull_sizing_test.cpp
+  LIBS clothloop_planner)

@@ -10,6 +10,10 @@
 #include "clothloop/sim/simulator.h"
 
 namespace clothloop {
+
+// gtest prints a rule parameter by its name (found by argument-dependent lookup).
+void PrintTo(SettleRule rule, std::ostream* out) { *out << name_of(rule); }
+
 namespace {
 
 /// A "simulator" whose node i sits at path(i, t) after each step; nothing else.
@@ -36,8 +40,6 @@ class ScriptedSimulator final : public ClothSimulator {
   double dt_, time_ = 0;
   Path path_;
 };
-
-void PrintTo(SettleRule rule, std::ostream* out) { *out << name_of(rule); }
 
 class SettleRuleTest : public ::testing::TestWithParam<SettleRule> {
  protected:

@@ -39,6 +39,12 @@ enum class PullMode {
   force,  ///< the paper's: a force of the planned magnitude for gripper.force_duration
 };
 
+/// How the heuristic sizes a pull (planner.pull_sizing, docs/flattening.md "Pull sizing").
+enum class PullSizing {
+  strength,  ///< the paper's: force and distance grow linearly with the wrinkle's strength
+  slack,     ///< distance = the cloth length the wrinkle holds, lift from its height
+};
+
 /// The simulator that integrates the cloth (sim.backend, `--backend`).
 enum class SimBackend {
   bullet,      ///< Bullet's classic soft body with clothloop's contact layer (docs/simulation.md)
@@ -68,6 +74,7 @@ std::string_view name_of(SensorNoise value);
 std::string_view name_of(DepthSource value);
 std::string_view name_of(PlannerMethod value);
 std::string_view name_of(PullMode value);
+std::string_view name_of(PullSizing value);
 std::string_view name_of(SimBackend value);
 std::string_view name_of(TableContact value);
 std::string_view name_of(SettleRule value);
@@ -166,6 +173,7 @@ struct CrumpleParams {
 struct PlannerParams {
   PlannerMethod method = PlannerMethod::geometry;
   PullMode mode = PullMode::drag;              ///< how a pull is executed
+  PullSizing pull_sizing = PullSizing::strength;  ///< how long and how strong a pull is
   double force_min = 0.5;                      ///< N
   double force_max = 3.0;                      ///< N
   /// Wrinkle strength (ridge height mm × length px, one unit for both methods:

@@ -24,6 +24,7 @@ struct Action {
   Eigen::Vector2d pull_end_px{0, 0};   ///< where the pull ends in the image (for overlays)
   double force = 0.0;                  ///< pull strength (N), clamped to [force_min, force_max]
   double distance = 0.0;               ///< pull length (m) for a kinematic (drag) execution
+  std::optional<double> lift;          ///< how high a drag lifts the grasp (m); none: gripper.lift_height
   int wrinkle_rank = 0;                ///< the wrinkle it targets (1 = largest); 0 = none
 };
 
@@ -32,14 +33,37 @@ struct Action {
 WrinkleMethod wrinkle_method_of(PlannerMethod method);
 
 /// The strength in [0, 1] of the pull for `wrinkle` found by `method`'s analysis:
-/// wrinkle_strength_mm_px / score_for_max, clamped. It sets force and drag distance linearly
-/// between their minimum and maximum (make_action).
+/// wrinkle_strength_mm_px / score_for_max, clamped. With `pull_sizing: strength` it sets force
+/// and drag distance linearly between their minimum and maximum.
 double pull_strength(const Wrinkle& wrinkle, PlannerMethod method, const PlannerParams& params);
+
+/// The cloth a wrinkle holds (paper §3.4 measures each wrinkle's height and width "in order to
+/// determine the optimal flattening force"), in metres. A ridge of height h over a base of
+/// width w, modelled as a tent of two straight flanks, holds s = 2·sqrt((w/2)² + h²) − w more
+/// cloth than its flat base: about 2h²/w for a low ridge, 2h − w for a fold standing up.
+struct WrinkleSlack {
+  double height_m = 0.0;
+  double width_m = 0.0;
+  double slack_m = 0.0;
+};
+
+/// Geometry wrinkles: the mean height and width of their triplets. Clustering wrinkles, which
+/// measure neither: the spread of the height map over the wrinkle's pixels (90th minus 10th
+/// percentile) and its mean width (pixel count / length px, times mm_per_px).
+WrinkleSlack wrinkle_slack(const Wrinkle& wrinkle, const HeightMap& map);
+
+/// Lift over a wrinkle under `pull_sizing: slack`: its height plus this clearance (m), at most
+/// kMaxSlackLift, so the grasped border is carried over the ridge instead of through it.
+inline constexpr double kSlackLiftClearance = 0.02;
+inline constexpr double kMaxSlackLift = 0.10;
 
 /// The paper's greedy heuristic: take the top-scored wrinkle, its centre and endpoints along
 /// the principal direction, the perpendicular bisector through the centre, its intersections
 /// with the cloth border on both sides; grasp the intersection nearer the centre and pull
-/// along the bisector away from the wrinkle. Nothing when there is no wrinkle.
+/// along the bisector away from the wrinkle. The pull's size follows params.pull_sizing:
+/// `strength` (the paper's) or `slack` (distance = wrinkle_slack, clamped to [pull_min,
+/// pull_max], force in proportion, lift = height + kSlackLiftClearance). Nothing when there is
+/// no wrinkle.
 std::optional<Action> plan_heuristic(const HeightMap& map, const std::vector<Wrinkle>& wrinkles,
                                      const PlannerParams& params, PlannerMethod method);
 
