@@ -27,6 +27,8 @@ CrossingGuard::CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_
     : faces_(std::move(faces)),
       tolerance_(tolerance),
       separation_(separation),
+      cell_size_(cell_size),
+      inverse_cell_(1.0 / cell_size),
       face_hash_(cell_size),
       edge_hash_(cell_size) {
   std::map<std::array<int, 2>, int> edge_index;  // ordered: edge numbering is deterministic
@@ -58,44 +60,98 @@ void CrossingGuard::find_tangled_nodes(const std::vector<Vector3d>& x_start) {
 // m − tolerance of its r, every pair whose swept boxes come within the tolerance of each other
 // is among them (candidates_cover).
 void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
-  const size_t n = x.size();
-  // Each node's room: its step's own motion twice over (the next step may go as far again) and
-  // at least kMinimumMargin, so a settling cloth keeps its pairs for many steps while a falling
-  // part does not widen the boxes of the parts at rest.
-  reference_ = x;
-  margin_.resize(n);
-  for (size_t i = 0; i < n; ++i) margin_[i] = tolerance_ + std::max(kMinimumMargin, 2 * (x[i] - x_start[i]).norm());
-  auto box_of = [&](std::initializer_list<int> nodes) {
-    Eigen::AlignedBox3d box;
-    double grow = 0;
-    for (int k : nodes) {
-      box.extend(reference_[size_t(k)]);
-      grow = std::max(grow, margin_[size_t(k)]);
-    }
-    box.min().array() -= grow;
-    box.max().array() += grow;
-    return box;
-  };
+  set_margins(x, x_start);
   face_boxes_.resize(faces_.size());
-  for (size_t f = 0; f < faces_.size(); ++f) face_boxes_[f] = box_of({faces_[f][0], faces_[f][1], faces_[f][2]});
+  for (size_t f = 0; f < faces_.size(); ++f) face_boxes_[f] = box_of(faces_[f]);
   edge_boxes_.resize(edges_.size());
-  for (size_t e = 0; e < edges_.size(); ++e) edge_boxes_[e] = box_of({edges_[e][0], edges_[e][1]});
-  face_hash_.build(face_boxes_);
-  edge_hash_.build(edge_boxes_);
+  for (size_t e = 0; e < edges_.size(); ++e) edge_boxes_[e] = box_of(edges_[e]);
+  face_hash_.build(face_boxes_, cell_size_for(face_boxes_), kMaxBoxCells);
+  edge_hash_.build(edge_boxes_, cell_size_for(edge_boxes_), kMaxBoxCells);
   ++stats_.broad_phases;
+  find_vertex_faces();
+  find_edge_edges();
+  stats_.vertex_face_pairs += long(vertex_faces_.size());
+  stats_.edge_edge_pairs += long(edge_edges_.size());
+}
 
+// Each node's room: its step's own motion twice over (the next step may go as far again) and
+// at least kMinimumMargin, so a settling cloth keeps its pairs for many steps while a falling
+// part does not widen the boxes of the parts at rest.
+void CrossingGuard::set_margins(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
+  reference_ = x;
+  margin_.resize(x.size());
+  for (size_t i = 0; i < x.size(); ++i)
+    margin_[i] = tolerance_ + std::max(kMinimumMargin, 2 * (x[i] - x_start[i]).norm());
+}
+
+template <size_t N>
+Eigen::AlignedBox3d CrossingGuard::box_of(const std::array<int, N>& nodes) const {
+  Eigen::AlignedBox3d box;
+  double grow = 0;
+  for (int k : nodes) {
+    box.extend(reference_[size_t(k)]);
+    grow = std::max(grow, margin_[size_t(k)]);
+  }
+  box.min().array() -= grow;
+  box.max().array() += grow;
+  return box;
+}
+
+// Cells about as wide as the median box: a box then spans a few cells whatever the margins.
+// Cells of the edge length would let the boxes of a falling cloth (margins of centimetres)
+// span hundreds of cells each, and every query visit each neighbour in hundreds of buckets.
+double CrossingGuard::cell_size_for(const std::vector<Eigen::AlignedBox3d>& boxes) {
+  extents_.resize(boxes.size());
+  for (size_t k = 0; k < boxes.size(); ++k) extents_[k] = boxes[k].sizes().maxCoeff();
+  if (extents_.empty()) return cell_size_;
+  const auto middle = extents_.begin() + std::ptrdiff_t(extents_.size() / 2);
+  std::nth_element(extents_.begin(), middle, extents_.end());
+  return std::max(cell_size_, *middle);
+}
+
+// The pairs of one query (from `first` on) in a fixed order whatever the hash's cells: by the
+// first cell of edge length (in x, y, z order) the two boxes share, then by id. That is the order
+// in which a hash of such cells finds them (the broad phase before issue 13, when hash
+// collisions do not intervene), so the corrections, made pair after pair, stay as they were.
+template <class Pair, class Id, class WithId>
+void CrossingGuard::sort_by_first_shared_cell(std::vector<Pair>& pairs, size_t first,
+                                              const Eigen::AlignedBox3d& query,
+                                              const std::vector<Eigen::AlignedBox3d>& boxes, Id id,
+                                              WithId with_id) {
+  keyed_.clear();
+  for (size_t k = first; k < pairs.size(); ++k) {
+    const long other = id(pairs[k]);
+    const Eigen::AlignedBox3d& box = boxes[size_t(other)];
+    keyed_.push_back({std::max(order_cell(query.min().x()), order_cell(box.min().x())),
+                      std::max(order_cell(query.min().y()), order_cell(box.min().y())),
+                      std::max(order_cell(query.min().z()), order_cell(box.min().z())), other});
+  }
+  std::sort(keyed_.begin(), keyed_.end());
+  for (size_t k = 0; k < keyed_.size(); ++k) pairs[first + k] = with_id(int(keyed_[k][3]));
+}
+
+// Pairs by node, then as sort_by_first_shared_cell orders them.
+void CrossingGuard::find_vertex_faces() {
   vertex_faces_.clear();
-  seen_.assign(std::max(faces_.size(), edges_.size()), -1);
-  for (int i = 0; i < int(n); ++i) {
-    const Eigen::AlignedBox3d box = box_of({i});
+  seen_.assign(faces_.size(), -1);
+  for (int i = 0; i < int(reference_.size()); ++i) {
+    const Eigen::AlignedBox3d box = box_of(std::array<int, 1>{i});
+    const size_t first = vertex_faces_.size();
     face_hash_.for_each_candidate(box, [&](int f) {
-      const auto& face = faces_[size_t(f)];
       if (seen_[size_t(f)] == i) return;
       seen_[size_t(f)] = i;
+      const auto& face = faces_[size_t(f)];
       if (face[0] == i || face[1] == i || face[2] == i) return;
       if (face_boxes_[size_t(f)].intersects(box)) vertex_faces_.push_back({i, f});
     });
+    sort_by_first_shared_cell(
+        vertex_faces_, first, box, face_boxes_, [](const VertexFace& p) { return p.face; },
+        [i](int f) { return VertexFace{i, f}; });
   }
+}
+
+// Each pair once, as (lower, higher), by the lower, then as sort_by_first_shared_cell orders them.
+void CrossingGuard::find_edge_edges() {
   edge_edges_.clear();
   seen_.assign(edges_.size(), -1);
   for (int e = 0; e < int(edges_.size()); ++e) {
@@ -103,16 +159,18 @@ void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::v
     const int a = edges_[size_t(e)][0];
     const int b = edges_[size_t(e)][1];
     const Eigen::AlignedBox3d& box = edge_boxes_[size_t(e)];
+    const size_t first = edge_edges_.size();
     edge_hash_.for_each_candidate(box, [&](int other) {
-      if (other <= e || seen_[size_t(other)] == e) return;  // each pair once, as (lower, higher)
+      if (other <= e || seen_[size_t(other)] == e) return;
       seen_[size_t(other)] = e;
       const auto [c, d] = edges_[size_t(other)];
       if (c == a || c == b || d == a || d == b) return;
       if (edge_boxes_[size_t(other)].intersects(box)) edge_edges_.push_back({e, other});
     });
+    sort_by_first_shared_cell(
+        edge_edges_, first, box, edge_boxes_, [](const EdgeEdge& p) { return p.other; },
+        [e](int other) { return EdgeEdge{e, other}; });
   }
-  stats_.vertex_face_pairs += long(vertex_faces_.size());
-  stats_.edge_edge_pairs += long(edge_edges_.size());
 }
 
 std::optional<Impact> CrossingGuard::impact(const VertexFace& pair, const std::vector<Vector3d>& x,

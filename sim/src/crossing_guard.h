@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <optional>
 #include <vector>
 
@@ -80,6 +81,9 @@ class CrossingGuard {
   /// Smallest growth of the broad phase's boxes beyond the tolerance (m): a settling cloth then
   /// keeps its pairs for many steps.
   static constexpr double kMinimumMargin = 0.001;
+  /// Boxes spanning more cells than this are visited by every query instead of being bucketed
+  /// (spatial_hash.h): with cells of the median box, only the few fastest nodes' boxes.
+  static constexpr double kMaxBoxCells = 64;
 
  private:
   struct VertexFace {
@@ -90,6 +94,17 @@ class CrossingGuard {
   };
   void find_tangled_nodes(const std::vector<Eigen::Vector3d>& x_start);
   void find_candidates(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start);
+  void set_margins(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start);
+  /// The box around the nodes' reference positions, grown by their largest margin.
+  template <size_t N>
+  Eigen::AlignedBox3d box_of(const std::array<int, N>& nodes) const;
+  double cell_size_for(const std::vector<Eigen::AlignedBox3d>& boxes);
+  template <class Pair, class Id, class WithId>
+  void sort_by_first_shared_cell(std::vector<Pair>& pairs, size_t first, const Eigen::AlignedBox3d& query,
+                                 const std::vector<Eigen::AlignedBox3d>& boxes, Id id, WithId with_id);
+  long order_cell(double v) const { return long(std::floor(v * inverse_cell_)); }
+  void find_vertex_faces();
+  void find_edge_edges();
   int find_zone(int node);
   bool move_impact_zones(std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
                          const std::vector<double>& inverse_mass, const TableSupport& table,
@@ -114,6 +129,8 @@ class CrossingGuard {
   std::vector<std::array<int, 3>> faces_;
   std::vector<std::array<int, 2>> edges_;       // unique, a < b
   double tolerance_, separation_;
+  double cell_size_;  // m, the smallest cell of the broad phase (the typical edge length)
+  double inverse_cell_;  // 1 / cell_size_, as the spatial hash computes it
 
   SpatialHash face_hash_, edge_hash_;
   int steps_to_tangle_check_ = 0;
@@ -124,10 +141,12 @@ class CrossingGuard {
   std::vector<int> zone_;  // union–find parent of each node's impact zone
   std::vector<double> zone_mass_;
   std::vector<double> margin_;  // m, per node: growth of its boxes at the last broad phase
+  std::vector<double> extents_;  // m, per box: its largest side (cell_size_for)
   std::vector<Eigen::AlignedBox3d> face_boxes_, edge_boxes_;
   std::vector<int> seen_;
   std::vector<VertexFace> vertex_faces_;
   std::vector<EdgeEdge> edge_edges_;
+  std::vector<std::array<long, 4>> keyed_;  // sort_by_first_shared_cell's scratch: cell, id
 };
 
 }  // namespace clothloop::sim_detail

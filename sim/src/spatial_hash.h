@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace clothloop::sim_detail {
@@ -21,19 +22,38 @@ class SpatialHash {
   /// range of a long (ContactLayer::check_cell_range). SimulationError if the boxes span more
   /// than 4096 cells per box on average: only a blown-up cloth does, and it would otherwise
   /// allocate without bound.
-  void build(const std::vector<Eigen::AlignedBox3d>& boxes);
+  void build(const std::vector<Eigen::AlignedBox3d>& boxes) { build(boxes, 1.0 / inverse_cell_, kNoLimit); }
+
+  /// The same with cells of `cell_size` (m), and every box spanning more than `max_box_cells`
+  /// cells kept in one list that every query visits instead of in all its cells: a few fast
+  /// nodes' large boxes then cost a visit per query instead of hundreds of bucket entries.
+  /// A query box spanning more than `max_box_cells` cells visits every box instead.
+  void build(const std::vector<Eigen::AlignedBox3d>& boxes, double cell_size, double max_box_cells);
 
   /// Calls visit(id) for every box sharing a bucket with `box`: a superset of the boxes that
   /// overlap it, with repeats (the caller filters with the boxes themselves).
   template <class Visit>
   void for_each_candidate(const Eigen::AlignedBox3d& box, Visit&& visit) const {
+    if (cell_count(box) > max_box_cells_) {
+      for (int id = 0; id < box_count_; ++id) visit(id);
+      return;
+    }
+    for (int id : oversized_) visit(id);
     for_each_bucket(box, [&](std::size_t b) {
       for (std::size_t e = bucket_start_[b]; e < bucket_start_[b + 1]; ++e) visit(entries_[e]);
     });
   }
 
  private:
+  static constexpr double kNoLimit = std::numeric_limits<double>::infinity();
+
   long cell(double v) const { return long(std::floor(v * inverse_cell_)); }
+  /// Cells `box` spans, in double: the product of three spans may exceed any integer.
+  double cell_count(const Eigen::AlignedBox3d& box) const {
+    return double(cell(box.max().x()) - cell(box.min().x()) + 1) *
+           double(cell(box.max().y()) - cell(box.min().y()) + 1) *
+           double(cell(box.max().z()) - cell(box.min().z()) + 1);
+  }
   std::size_t bucket_of(long ix, long iy, long iz) const {
     return std::size_t((std::uint64_t(ix) * 73856093u) ^ (std::uint64_t(iy) * 19349663u) ^
                        (std::uint64_t(iz) * 83492791u)) &
@@ -47,9 +67,12 @@ class SpatialHash {
   }
 
   double inverse_cell_;
+  double max_box_cells_ = kNoLimit;
+  int box_count_ = 0;
   std::size_t bucket_count_ = 1;
   std::vector<std::size_t> bucket_start_{0, 0}, bucket_fill_;
-  std::vector<int> entries_;  // box ids, bucket by bucket
+  std::vector<int> entries_;    // box ids, bucket by bucket
+  std::vector<int> oversized_;  // ids of the boxes kept out of the cells
 };
 
 }  // namespace clothloop::sim_detail
