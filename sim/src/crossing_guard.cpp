@@ -160,8 +160,8 @@ void CrossingGuard::find_edge_edges() {
     const int b = edges_[size_t(e)][1];
     const Eigen::AlignedBox3d& box = edge_boxes_[size_t(e)];
     const size_t first = edge_edges_.size();
-    edge_hash_.for_each_candidate(box, [&](int other) {
-      if (other <= e || seen_[size_t(other)] == e) return;
+    edge_hash_.for_each_candidate_above(box, e, [&](int other) {
+      if (seen_[size_t(other)] == e) return;
       seen_[size_t(other)] = e;
       const auto [c, d] = edges_[size_t(other)];
       if (c == a || c == b || d == a || d == b) return;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -41,6 +42,23 @@ class SpatialHash {
     for (int id : oversized_) visit(id);
     for_each_bucket(box, [&](std::size_t b) {
       for (std::size_t e = bucket_start_[b]; e < bucket_start_[b + 1]; ++e) visit(entries_[e]);
+    });
+  }
+
+  /// The same, only ids above `lowest`: a query with one of the hashed boxes that wants each
+  /// pair once skips half the entries without looking at them (the ids of a bucket ascend).
+  template <class Visit>
+  void for_each_candidate_above(const Eigen::AlignedBox3d& box, int lowest, Visit&& visit) const {
+    if (cell_count(box) > max_box_cells_) {
+      for (int id = lowest + 1; id < box_count_; ++id) visit(id);
+      return;
+    }
+    for (auto id = std::upper_bound(oversized_.begin(), oversized_.end(), lowest); id != oversized_.end(); ++id)
+      visit(*id);
+    for_each_bucket(box, [&](std::size_t b) {
+      const auto last = entries_.begin() + std::ptrdiff_t(bucket_start_[b + 1]);
+      auto e = std::upper_bound(entries_.begin() + std::ptrdiff_t(bucket_start_[b]), last, lowest);
+      for (; e != last; ++e) visit(*e);
     });
   }
 

@@ -57,5 +57,23 @@ TEST(SpatialHash, WithLargerCellsAndOversizedBoxesListedApartFindsEveryOverlappi
   }
 }
 
+TEST(SpatialHash, QueryAboveAnIdFindsEveryOverlappingBoxOfHigherId) {
+  const auto boxes = random_boxes(300, 3);
+  SpatialHash hash(0.0128);
+  hash.build(boxes, 0.03, 8.0);
+  for (int lowest : {-1, 0, 150, 299}) {
+    for (const Eigen::AlignedBox3d& query : random_boxes(100, 9)) {
+      std::set<int> found;
+      hash.for_each_candidate_above(query, lowest, [&](int id) {
+        EXPECT_GT(id, lowest);
+        found.insert(id);
+      });
+      for (int id : overlapping(boxes, query)) {
+        if (id > lowest) EXPECT_TRUE(found.count(id)) << "box " << id;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace clothloop::sim_detail
