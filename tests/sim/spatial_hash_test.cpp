@@ -69,7 +69,8 @@ TEST(SpatialHash, QueryAboveAnIdFindsEveryOverlappingBoxOfHigherId) {
         found.insert(id);
       });
       for (int id : overlapping(boxes, query)) {
-        if (id > lowest) EXPECT_TRUE(found.count(id)) << "box " << id;
+        if (id <= lowest) continue;
+        EXPECT_TRUE(found.count(id)) << "box " << id;
       }
     }
   }
