@@ -65,8 +65,14 @@ void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::v
   for (size_t f = 0; f < faces_.size(); ++f) face_boxes_[f] = box_of(faces_[f]);
   edge_boxes_.resize(edges_.size());
   for (size_t e = 0; e < edges_.size(); ++e) edge_boxes_[e] = box_of(edges_[e]);
-  face_hash_.build(face_boxes_, cell_size_for(face_boxes_), kMaxBoxCells);
-  edge_hash_.build(edge_boxes_, cell_size_for(edge_boxes_), kMaxBoxCells);
+  // Vertex–face queries are small boxes (a node and its margin q) against face boxes (b): the
+  // visits of a grid, (q/c + 1)³ buckets of (c + b)³ boxes each, are fewest at c = √(q b);
+  // edge–edge queries are the hashed boxes themselves, c = b.
+  extents_.assign(margin_.begin(), margin_.end());
+  const double node_box = 2 * median(extents_);
+  const double face_cell = std::max(cell_size_, std::sqrt(node_box * median_extent(face_boxes_)));
+  face_hash_.build(face_boxes_, face_cell, kMaxBoxCells);
+  edge_hash_.build(edge_boxes_, std::max(cell_size_, median_extent(edge_boxes_)), kMaxBoxCells);
   ++stats_.broad_phases;
   find_vertex_faces();
   find_edge_edges();
@@ -97,16 +103,21 @@ Eigen::AlignedBox3d CrossingGuard::box_of(const std::array<int, N>& nodes) const
   return box;
 }
 
-// Cells about as wide as the median box: a box then spans a few cells whatever the margins.
-// Cells of the edge length would let the boxes of a falling cloth (margins of centimetres)
-// span hundreds of cells each, and every query visit each neighbour in hundreds of buckets.
-double CrossingGuard::cell_size_for(const std::vector<Eigen::AlignedBox3d>& boxes) {
+// The median of the boxes' largest sides. The cells follow it, so a box spans a few cells
+// whatever the margins: cells of the edge length let the boxes of a falling cloth (margins of
+// centimetres) span hundreds of cells each, and every query visit each neighbour in hundreds of
+// buckets.
+double CrossingGuard::median_extent(const std::vector<Eigen::AlignedBox3d>& boxes) {
   extents_.resize(boxes.size());
   for (size_t k = 0; k < boxes.size(); ++k) extents_[k] = boxes[k].sizes().maxCoeff();
-  if (extents_.empty()) return cell_size_;
-  const auto middle = extents_.begin() + std::ptrdiff_t(extents_.size() / 2);
-  std::nth_element(extents_.begin(), middle, extents_.end());
-  return std::max(cell_size_, *middle);
+  return median(extents_);
+}
+
+double CrossingGuard::median(std::vector<double>& values) {
+  if (values.empty()) return 0;
+  const auto middle = values.begin() + std::ptrdiff_t(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
 }
 
 // The pairs of one query (from `first` on) in a fixed order whatever the hash's cells: by the

@@ -98,7 +98,8 @@ class CrossingGuard {
   /// The box around the nodes' reference positions, grown by their largest margin.
   template <size_t N>
   Eigen::AlignedBox3d box_of(const std::array<int, N>& nodes) const;
-  double cell_size_for(const std::vector<Eigen::AlignedBox3d>& boxes);
+  double median_extent(const std::vector<Eigen::AlignedBox3d>& boxes);
+  static double median(std::vector<double>& values);  // reorders them (nth_element)
   template <class Pair, class Id, class WithId>
   void sort_by_first_shared_cell(std::vector<Pair>& pairs, size_t first, const Eigen::AlignedBox3d& query,
                                  const std::vector<Eigen::AlignedBox3d>& boxes, Id id, WithId with_id);
@@ -141,7 +142,7 @@ class CrossingGuard {
   std::vector<int> zone_;  // union–find parent of each node's impact zone
   std::vector<double> zone_mass_;
   std::vector<double> margin_;  // m, per node: growth of its boxes at the last broad phase
-  std::vector<double> extents_;  // m, per box: its largest side (cell_size_for)
+  std::vector<double> extents_;  // m, scratch of the medians (median_extent)
   std::vector<Eigen::AlignedBox3d> face_boxes_, edge_boxes_;
   std::vector<int> seen_;
   std::vector<VertexFace> vertex_faces_;
