@@ -5,6 +5,7 @@ add_library(clothloop_sim
   src/bullet_simulator.cpp
   src/cantilever.cpp
   src/drape.cpp
+  src/fast_projection.cpp
   src/cloth_links.cpp
   src/cloth_state.cpp
   src/constraints.cpp

@@ -1,5 +1,6 @@
 #include "contact_layer.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -115,6 +116,7 @@ std::unique_ptr<ContactLayer> make_contact_layer(const Scene& scene, const Cloth
   auto layer = std::make_unique<ContactLayer>(initial.mesh.faces, rest_positions(initial),
                                               typical_edge_length(initial, links), contact);
   layer->set_table_link_rounds(links, kEdgeLinkRounds);
+  layer->set_stretch_projection(kStretchTolerance, kStretchBand, kStretchIterations);
   return layer;
 }
 
@@ -152,6 +154,7 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
         resolve_table_contact(p, dt);
         resolve_rim_contact(p);
       }
+      project_stretch(p, dt);
     }
   }
   if (params_.self_collision && !faces_.empty()) {
@@ -182,6 +185,43 @@ void ContactLayer::set_table_link_rounds(const std::vector<Link>& links, int rou
   for (const Link& link : links)
     if (link.kind != LinkKind::kBending) round_links_.push_back(link);
   link_rounds_ = rounds;
+  projection_.reset();
+}
+
+void ContactLayer::set_stretch_projection(double tolerance, double band, int iterations) {
+  stretch_tolerance_ = tolerance;
+  stretch_band_ = band;
+  stretch_iterations_ = iterations;
+}
+
+// The global stretch solve alternated with the table: each fast-projection solve straightens
+// every overstretched structural link at once (the corner flap hanging from the few links at a
+// table corner), and the table and rim contact then take back what it pushed into the box.
+// Built on first use: most cloths never reach the edge.
+void ContactLayer::project_stretch(ParticleView& p, double dt) {
+  if (stretch_iterations_ <= 0) return;
+  if (!projection_) {
+    std::vector<Link> structural;
+    projection_links_.clear();
+    for (size_t i = 0; i < round_links_.size(); ++i)
+      if (round_links_[i].kind == LinkKind::kStructural) {
+        structural.push_back(round_links_[i]);
+        projection_links_.push_back(int(i));
+      }
+    projection_ = std::make_unique<FastProjection>(std::move(structural), p.x.size());
+    projection_->set_damping(kStretchDamping);
+  }
+  bool ran = false;
+  for (int k = 0; k < stretch_iterations_ && projection_->max_strain(p.x) > stretch_tolerance_; ++k) {
+    contact_freedom(p);
+    if (!projection_->iterate(p.x, p.inverse_mass, stretch_band_, touched_, &freedom_)) break;
+    ran = true;
+    ++stretch_stats_.iterations;
+    on_table_.assign(p.x.size(), 0);
+    resolve_table_contact(p, dt);
+    resolve_rim_contact(p);
+  }
+  stretch_stats_.steps += ran;
 }
 
 // One Gauss–Seidel pass of exact distance projections (stiffness 1) over the structural and
@@ -458,6 +498,63 @@ int ContactLayer::resolve_table_contact(ParticleView& p, double dt) {
     edge_contacts += !on_table_[i] || to_side < 2 * cell_size_;
   }
   return edge_contacts;
+}
+
+namespace {
+
+/// The projector onto the directions orthogonal to every contact normal n summed in N = Σ n nᵀ.
+Eigen::Matrix3d free_directions(const Eigen::Matrix3d& normals) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(normals);
+  Eigen::Matrix3d projector = Eigen::Matrix3d::Zero();
+  for (int k = 0; k < 3; ++k)
+    if (eigen.eigenvalues()[k] < 1e-3) projector += eigen.eigenvectors().col(k) * eigen.eigenvectors().col(k).transpose();
+  return projector;
+}
+
+}  // namespace
+
+// What the stretch solve may do at the table. Alternating a free solve with the contact does
+// not converge: the solve cuts the corner (moves nodes into the box), the contact pushes them
+// back out and restores the strain (measured at 40²: 2–4 % after each solve, 14–18 % after the
+// contact). So the solve gets the contacts as constraints on the motion: a node within a
+// quarter of the node radius of its contact distance slides along the box's surface there
+// (top, side, rim or corner: the normal from the box's closest point), and a link wrapping the
+// rim is measured over its contact point as over a pulley (FastProjection::set_pulley).
+// Fixing the nodes on the top instead (as static friction would) locked the links at the
+// table's corner and left the strain there.
+void ContactLayer::contact_freedom(const ParticleView& p) {
+  const size_t n = p.x.size();
+  const Eigen::Matrix3d& R = params_.table_to_world;
+  const double r = params_.node_radius, near = 0.25 * r;
+  const Vector3d hi(params_.table_half_size[0], params_.table_half_size[1], 0.0);
+  const Vector3d lo(-hi.x(), -hi.y(), -params_.table_thickness);
+  contact_normals_.assign(n, Eigen::Matrix3d::Zero());
+  freedom_.assign(n, Eigen::Matrix3d::Identity());
+  for (size_t i = 0; i < n; ++i) {
+    const Vector3d x = R.transpose() * p.x[i];
+    const Vector3d offset = x - closest_box_point(x, lo, hi);
+    const double distance = offset.norm();
+    if (distance > r + near) continue;
+    Vector3d normal;
+    if (distance > 1e-12) normal = offset / distance;
+    else nearest_face(x, lo, hi, normal);
+    contact_normals_[i] += (R * normal) * (R * normal).transpose();
+  }
+  projection_->clear_pulleys();
+  for (size_t k = 0; k < projection_links_.size(); ++k) {
+    const Link& link = round_links_[size_t(projection_links_[k])];
+    const Vector3d xa = R.transpose() * p.x[size_t(link.a)], xb = R.transpose() * p.x[size_t(link.b)];
+    const int region_a = box_region(xa, lo, hi), region_b = box_region(xb, lo, hi);
+    if (region_a == region_b && sees_one_face(region_a)) continue;
+    const Eigen::AlignedBox3d segment_box(xa.cwiseMin(xb), xa.cwiseMax(xb));
+    if (!segment_box.intersects(Eigen::AlignedBox3d(lo.array() - r - near, hi.array() + r + near))) continue;
+    const Vector3d point = xa + closest_segment_parameter(xa, xb, lo, hi) * (xb - xa);
+    const Vector3d on_box = closest_box_point(point, lo, hi), offset = point - on_box;
+    if (offset.norm() > r + near || offset.norm() < 1e-12) continue;
+    projection_->set_pulley(k, R * (on_box + r * offset.normalized()));
+  }
+  for (size_t i = 0; i < n; ++i)
+    if (!contact_normals_[i].isZero()) freedom_[i] = free_directions(contact_normals_[i]);
 }
 
 // Node contact alone lets a link cut the table's rim: a cloth draped over an edge then hangs

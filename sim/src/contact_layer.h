@@ -18,6 +18,7 @@
 
 #include "cloth_links.h"
 #include "crossing_guard.h"
+#include "fast_projection.h"
 #include "spatial_hash.h"
 
 namespace clothloop::sim_detail {
@@ -60,6 +61,25 @@ struct ParticleView {
 /// with 4, 15 % strain was left and part of the cloth stayed hanging.
 constexpr int kEdgeLinkRounds = 10;
 
+/// The stretch solve after the edge link rounds (ContactLayer::set_stretch_projection): while
+/// a structural link at the edge is strained by more than kStretchTolerance, up to
+/// kStretchIterations fast-projection solves (fast_projection.h), each followed by the table
+/// and rim contact, bring the overstretched links back to within kStretchBand.
+constexpr double kStretchTolerance = 0.01;
+constexpr double kStretchBand = 0.002;
+constexpr int kStretchIterations = 4;
+/// Levenberg–Marquardt damping of the solves (FastProjection::set_damping). The plain Newton
+/// step stalled at the table's corners, where the contacts leave the system nearly singular and
+/// the line search rejected the whole step (40² cotton drape: 15–17 % strain left); damping
+/// 0.01 left 10.5 %, 0.1 8.7 %, 1 8.4 %.
+constexpr double kStretchDamping = 1.0;
+
+/// What the contact layer's stretch solve did so far (for tests and measurements).
+struct StretchStats {
+  long steps = 0;       ///< steps in which it ran
+  long iterations = 0;  ///< linear solves, summed
+};
+
 class ContactLayer;
 
 /// The contact layer of a scene's cloth, as both backends use it: table box with the scene's
@@ -93,6 +113,14 @@ class ContactLayer {
   /// softness of position-based links). Off (0 rounds) by default.
   void set_table_link_rounds(const std::vector<Link>& links, int rounds);
 
+  /// After the edge link rounds: while a structural link is strained by more than `tolerance`,
+  /// one fast-projection solve (Goldenthal et al. 2007, fast_projection.h) over all structural
+  /// links, then the table and rim contact again; at most `iterations` times. Gauss–Seidel
+  /// rounds cannot straighten a long hanging chain (a corner flap); one global solve does.
+  /// Uses the links of set_table_link_rounds; 0 iterations turns it off.
+  void set_stretch_projection(double tolerance, double band, int iterations);
+  const StretchStats& stretch_stats() const { return stretch_stats_; }
+
  private:
   struct Pair {
     int node, face;
@@ -118,6 +146,10 @@ class ContactLayer {
   /// table box where they wrap its rim or a corner.
   void resolve_rim_contact(ParticleView& p);
   void project_links(ParticleView& p, const std::vector<double>& weight);
+  void project_stretch(ParticleView& p, double dt);
+  /// Per node, the directions the stretch solve may move it in (fast_projection.h): sliding
+  /// along the table box's surface where it touches it; and the links wrapping the rim as pulleys.
+  void contact_freedom(const ParticleView& p);
 
   std::vector<std::array<int, 3>> faces_;
   std::vector<Eigen::Vector3d> rest_;
@@ -132,6 +164,12 @@ class ContactLayer {
   std::vector<char> touched_, on_table_;
   std::vector<Link> round_links_;
   int link_rounds_ = 0;
+  std::unique_ptr<FastProjection> projection_;
+  std::vector<int> projection_links_;  // the projection's links, as indices into round_links_
+  double stretch_tolerance_ = kStretchTolerance, stretch_band_ = kStretchBand;
+  int stretch_iterations_ = 0;
+  StretchStats stretch_stats_;
+  std::vector<Eigen::Matrix3d> freedom_, contact_normals_;  // per node; normals as Σ n nᵀ
   std::vector<std::uint64_t> crossings_now_;               // pairs whose crossing was undone this step
   std::unordered_map<std::uint64_t, int> crossing_steps_;  // pair -> consecutive steps (lookups only)
 };

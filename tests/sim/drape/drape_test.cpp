@@ -26,14 +26,16 @@ TEST(ProjectedArea, FlatClothCoversItsOwnAreaAndAFoldedOneHalf) {
   EXPECT_NEAR(projected_area(folded), area / 2, 0.02 * area);
 }
 
-/// The preset's fabric at its typical weight, draped over the 0.18 m table at 30 × 30 nodes.
-DrapeResult drape(const std::string& preset_name) {
+/// The preset's fabric at its typical weight, draped over the 0.18 m table at `nodes`² nodes.
+DrapeResult drape(const std::string& preset_name, int nodes = 30) {
   const FabricPreset* preset = find_fabric_preset(preset_name);
   Scene scene = default_scene();
   scene.cloth.material = preset_name;
   scene.cloth.fabric = preset->material;
   scene.cloth.mass = preset->areal_density * scene.cloth.size[0] * scene.cloth.size[1];
-  return run_drape(scene, DrapeSetup{});
+  DrapeSetup setup;
+  setup.nodes = nodes;
+  return run_drape(scene, setup);
 }
 
 TEST(Drape, DenimDrapesLessThanCottonAndTheCornersHoldTheirLinks) {
@@ -47,6 +49,14 @@ TEST(Drape, DenimDrapesLessThanCottonAndTheCornersHoldTheirLinks) {
   EXPECT_LT(cotton.coefficient, 0.9);
   EXPECT_LT(cotton.max_strain, 0.08);
   EXPECT_LT(denim.max_strain, 0.08);
+}
+
+TEST(Drape, TheStretchSolveHoldsTheCornerLinksAtFortyNodes) {
+  // At 40 × 40 the corner flap hangs from a chain too long for Gauss–Seidel link rounds: 15–17 %
+  // strain was left at the table's corners; the fast projection (contact_layer.h) leaves 8–9 %.
+  const DrapeResult cotton = drape("cotton", 40);
+  EXPECT_TRUE(cotton.settled);
+  EXPECT_LT(cotton.max_strain, 0.12);
 }
 
 }  // namespace
