@@ -58,7 +58,7 @@ class FastProjection {
   void clear_pulleys();
 
   /// One Newton step (assemble, refactorise, solve, line search); false if it could not
-  /// reduce the largest strain (positions unchanged then).
+  /// reduce the summed squared strain (positions unchanged then).
   /// `freedom` (optional, per node): the projector onto the directions the node may move in
   /// (identity: free; zero: fixed; I − n nᵀ: sliding on a contact of normal n). The solve then
   /// moves the cloth along its contacts instead of into them (W_k = w_k P_k in J W Jᵀ).
