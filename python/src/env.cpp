@@ -198,20 +198,33 @@ void FlattenEnv::stop_video() {
   video->recorder.finish();
 }
 
+namespace {
+
+/// Half extents (m) of the table top seen from above, along world x and y: the largest |x| and
+/// |y| of its corners (a tilted table looks shorter along the tilt).
+Eigen::Vector2d table_top_from_above(const TableParams& params) {
+  const Table table(params);
+  const Eigen::Vector3d centre = table.X_WT.translation();
+  Eigen::Vector2d half(0, 0);
+  const auto corners = table.corners_W();
+  for (size_t k = 0; k < 4; ++k) half = half.cwiseMax((corners[k] - centre).head<2>().cwiseAbs());
+  return half;
+}
+
+}  // namespace
+
 py::array_t<double> FlattenEnv::action_low() const {
-  const Table table(scene_.scene.table);
-  const double hy = table.half_size[1] * std::cos(scene_.scene.table.tilt_deg * M_PI / 180.0);
+  const Eigen::Vector2d half = table_top_from_above(scene_.scene.table);
   py::array_t<double> low(5);
-  const double values[5] = {-table.half_size[0], -hy, -1.0, -1.0, 0.0};
+  const double values[5] = {-half.x(), -half.y(), -1.0, -1.0, 0.0};
   for (int k = 0; k < 5; ++k) low.mutable_at(k) = values[k];
   return low;
 }
 
 py::array_t<double> FlattenEnv::action_high() const {
-  const Table table(scene_.scene.table);
-  const double hy = table.half_size[1] * std::cos(scene_.scene.table.tilt_deg * M_PI / 180.0);
+  const Eigen::Vector2d half = table_top_from_above(scene_.scene.table);
   py::array_t<double> high(5);
-  const double values[5] = {table.half_size[0], hy, 1.0, 1.0, scene_.scene.planner.pull_max};
+  const double values[5] = {half.x(), half.y(), 1.0, 1.0, scene_.scene.planner.pull_max};
   for (int k = 0; k < 5; ++k) high.mutable_at(k) = values[k];
   return high;
 }
