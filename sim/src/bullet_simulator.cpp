@@ -213,7 +213,10 @@ void BulletClothSimulator::step() {
     x_[size_t(i)] = from_bt(nodes[i].m_x);
     v_[size_t(i)] = from_bt(nodes[i].m_v);
   }
-  check_finite(x_, time_ + dt_);  // blown up inside Bullet: stop before the contact layer
+  const ContactParams& contact = contact_->params();  // blown up or fallen: stop before the contact layer
+  check_before_contact(x_, x_start_,
+                       {links_, inverse_mass_, contact.table_to_world.col(2), contact.table_thickness, dt_},
+                       time_ + dt_);
   mark_overstretched(x_, links_, kSelfCollisionReleaseStretch, exempt_);
   contact_->apply({x_, x_start_, v_, inverse_mass_, &exempt_}, dt_, damping_factor_);
   for (int i : held_) x_[size_t(i)] = x_start_[size_t(i)] + held_displacement_;  // exactly where put

@@ -284,17 +284,22 @@ void ContactLayer::check_cell_range(const ParticleView& p) const {
 
 // Broad phase: a spatial hash of every face's swept box (start and end of the step, grown by
 // the layer distance), queried with every node's swept box; pairs whose boxes do not overlap
-// are dropped here.
+// are dropped here. The boxes sweep the motion relative to the step's frame (spatial_hash.h,
+// StepFrame), which finds the same pairs as the world's and keeps the boxes of a cloth falling
+// as a whole small.
 void ContactLayer::find_candidate_pairs(const ParticleView& p) {
   const double h = params_.layer_distance;
   check_cell_range(p);  // after this, every hash cell index fits a long with room to spare
+  const StepFrame frame = step_frame(p.x_start, p.x, CrossingGuard::kMinimumMargin, frame_scratch_);
+  const auto at_start = [&](size_t k) -> Vector3d { return p.x_start[k] - frame.start; };
+  const auto at_end = [&](size_t k) -> Vector3d { return p.x[k] - frame.end; };
   const size_t face_count = faces_.size();
   face_boxes_.resize(face_count);
   for (size_t f = 0; f < face_count; ++f) {
     Eigen::AlignedBox3d box;
     for (int k : faces_[f]) {
-      box.extend(p.x[size_t(k)]);
-      box.extend(p.x_start[size_t(k)]);
+      box.extend(at_end(size_t(k)));
+      box.extend(at_start(size_t(k)));
     }
     box.min().array() -= h;
     box.max().array() += h;
@@ -305,8 +310,8 @@ void ContactLayer::find_candidate_pairs(const ParticleView& p) {
   pairs_.clear();
   seen_face_.assign(face_count, -1);
   for (int i = 0; i < int(p.x.size()); ++i) {
-    Eigen::AlignedBox3d box(p.x[size_t(i)]);
-    box.extend(p.x_start[size_t(i)]);
+    Eigen::AlignedBox3d box(at_end(size_t(i)));
+    box.extend(at_start(size_t(i)));
     face_hash_.for_each_candidate(box, [&](int f) {
       const auto& face = faces_[size_t(f)];
       if (seen_face_[size_t(f)] == i || face[0] == i || face[1] == i || face[2] == i) return;

@@ -157,6 +157,7 @@ class ContactLayer {
   ContactParams params_;
   // scratch reused across steps
   std::vector<Eigen::AlignedBox3d> face_boxes_;
+  std::vector<double> frame_scratch_;  // step_frame's
   SpatialHash face_hash_;
   CrossingGuard guard_;
   std::vector<Pair> pairs_;

@@ -83,11 +83,15 @@ void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::v
 // Each node's room: its step's own motion twice over (the next step may go as far again) and
 // at least kMinimumMargin, so a settling cloth keeps its pairs for many steps while a falling
 // part does not widen the boxes of the parts at rest.
+// Reference positions and motions are taken in the step's frame (spatial_hash.h, StepFrame).
 void CrossingGuard::set_margins(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
-  reference_ = x;
+  reference_.resize(x.size());
   margin_.resize(x.size());
-  for (size_t i = 0; i < x.size(); ++i)
-    margin_[i] = tolerance_ + std::max(kMinimumMargin, 2 * (x[i] - x_start[i]).norm());
+  for (size_t i = 0; i < x.size(); ++i) {
+    reference_[i] = x[i] - frame_.end;
+    margin_[i] = tolerance_ + std::max(kMinimumMargin, 2 * (reference_[i] - (x_start[i] - frame_.start)).norm());
+  }
+  reference_moving_ = frame_.moving;
 }
 
 template <size_t N>
@@ -237,12 +241,15 @@ bool CrossingGuard::push_apart(const Impact& hit, const std::array<int, 4>& pair
 }
 
 // True if the pairs of the last broad phase still hold every pair that could touch this step:
-// every node's x_start and x lie within the margin (less the tolerance) of its reference.
+// every node's x_start and x lie within the margin (less the tolerance) of its reference, in
+// the step's frame (any frame translating linearly over the step will do: distances in it are
+// the world's at every moment).
 bool CrossingGuard::candidates_cover(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) const {
-  if (reference_.size() != x.size()) return false;
+  if (reference_.size() != x.size() || reference_moving_ != frame_.moving) return false;
   for (size_t i = 0; i < x.size(); ++i) {
     const double slack2 = (margin_[i] - tolerance_) * (margin_[i] - tolerance_);
-    if ((x[i] - reference_[i]).squaredNorm() > slack2 || (x_start[i] - reference_[i]).squaredNorm() > slack2)
+    if ((x[i] - frame_.end - reference_[i]).squaredNorm() > slack2 ||
+        (x_start[i] - frame_.start - reference_[i]).squaredNorm() > slack2)
       return false;
   }
   return true;
@@ -377,6 +384,8 @@ int CrossingGuard::apply(std::vector<Vector3d>& x, const std::vector<Vector3d>& 
     find_tangled_nodes(x_start);
     steps_to_tangle_check_ = kTangleCheckSteps;
   }
+  // The frame is fixed for the step; the corrections below move nodes within it.
+  frame_ = step_frame(x_start, x, kMinimumMargin, extents_);
   const size_t n = x.size();
   frozen_.assign(n, 0);
   next_.assign(n, 0);

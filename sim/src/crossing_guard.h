@@ -138,7 +138,10 @@ class CrossingGuard {
   GuardStats stats_;
   // scratch reused across steps
   std::vector<char> tangled_, moved_, frozen_, changed_, next_, in_zone_, zone_held_, zone_on_table_;
-  std::vector<Eigen::Vector3d> reference_, zone_motion_;  // reference_: positions at the last broad phase
+  StepFrame frame_;               // this step's frame for the broad phase (spatial_hash.h)
+  bool reference_moving_ = false;  // reference_ was taken in a moving frame
+  // reference_: positions at the last broad phase, in that step's frame
+  std::vector<Eigen::Vector3d> reference_, zone_motion_;
   std::vector<int> zone_;  // union–find parent of each node's impact zone
   std::vector<double> zone_mass_;
   std::vector<double> margin_;  // m, per node: growth of its boxes at the last broad phase

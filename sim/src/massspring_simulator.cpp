@@ -406,10 +406,12 @@ void MassSpringSimulator::step() {
   for (int pass = 0; pass < params_.contact_passes; ++pass) {
     place_held_nodes();
     enforce_band();
-    // A blown-up cloth must stop here with SimulationError, before the contact layer's spatial
-    // hash tries to cover positions kilometres apart.
-    check_finite(x_, time_ + dt_);
-    check_strain(x_, links_, time_ + dt_);
+    // A blown-up or fallen cloth must stop here with SimulationError, before the contact
+    // layer's spatial hash tries to cover positions kilometres apart.
+    const ContactParams& contact = contact_->params();
+    check_before_contact(x_, x_start_,
+                         {links_, inverse_mass_, contact.table_to_world.col(2), contact.table_thickness, dt_},
+                         time_ + dt_);
     mark_overstretched(x_, links_, kSelfCollisionReleaseStretch, exempt_);
     contact_->apply({x_, x_start_, v_, inverse_mass_, &exempt_}, dt_, 1.0);
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "clothloop/core/errors.h"
@@ -24,6 +25,38 @@ void check_strain(const std::vector<Eigen::Vector3d>& x, const std::vector<Link>
                             std::to_string(link.a) + "-" + std::to_string(link.b) + " is stretched " +
                             std::to_string(int(std::lround(100 * (length / link.rest_length - 1)))) + " %");
   }
+}
+
+void check_on_table(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& inverse_mass,
+                    const Eigen::Vector3d& up, double depth, double time) {
+  double highest = -std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (inverse_mass[i] == 0) return;  // held by the gripper: not falling
+    highest = std::max(highest, up.dot(x[i]));
+  }
+  if (x.empty() || highest >= -depth) return;
+  throw SimulationError("the cloth fell off the table at t = " + std::to_string(time) + " s: its highest node is " +
+                        std::to_string(int(std::lround(-1000 * highest))) + " mm below the table top");
+}
+
+void check_speed(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start, double dt,
+                 double time) {
+  const double limit = kBlownUpSpeed * dt;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double moved = (x[i] - x_start[i]).norm();
+    if (moved > limit)
+      throw SimulationError("the simulation blew up at t = " + std::to_string(time) + " s: node " + std::to_string(i) +
+                            " moves at " + std::to_string(int(std::lround(moved / dt))) + " m/s (limit " +
+                            std::to_string(int(kBlownUpSpeed)) + " m/s)");
+  }
+}
+
+void check_before_contact(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
+                          const StepCheck& check, double time) {
+  check_finite(x, time);
+  check_strain(x, check.links, time);
+  check_speed(x, x_start, check.dt, time);
+  check_on_table(x, check.inverse_mass, check.up, check.table_depth, time);
 }
 
 void mark_overstretched(const std::vector<Eigen::Vector3d>& x, const std::vector<Link>& links, double stretch,

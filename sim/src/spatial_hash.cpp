@@ -7,6 +7,33 @@
 
 namespace clothloop::sim_detail {
 
+namespace {
+
+Eigen::Vector3d median_point(const std::vector<Eigen::Vector3d>& points, std::vector<double>& scratch) {
+  Eigen::Vector3d median = Eigen::Vector3d::Zero();
+  if (points.empty()) return median;
+  for (int axis = 0; axis < 3; ++axis) {
+    scratch.resize(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) scratch[i] = points[i][axis];
+    const auto middle = scratch.begin() + std::ptrdiff_t(scratch.size() / 2);
+    std::nth_element(scratch.begin(), middle, scratch.end());
+    median[axis] = *middle;
+  }
+  return median;
+}
+
+}  // namespace
+
+StepFrame step_frame(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
+                     double min_motion, std::vector<double>& scratch) {
+  StepFrame frame;
+  frame.start = median_point(x_start, scratch);
+  frame.end = median_point(x, scratch);
+  frame.moving = (frame.end - frame.start).norm() >= min_motion;
+  if (!frame.moving) frame.start = frame.end = Eigen::Vector3d::Zero();
+  return frame;
+}
+
 void SpatialHash::build(const std::vector<Eigen::AlignedBox3d>& boxes, double cell_size, double max_box_cells) {
   inverse_cell_ = 1.0 / cell_size;
   max_box_cells_ = max_box_cells;

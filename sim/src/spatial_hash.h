@@ -14,6 +14,24 @@
 
 namespace clothloop::sim_detail {
 
+/// A frame translating with the cloth over one step, for the broad phases: positions at the
+/// start of the step are taken relative to `start`, at its end relative to `end`. Moving every
+/// node by the same translation, linear in time, changes no distance between them at any
+/// moment of the step, so pairs found in the frame are exactly those found in the world; but a
+/// cloth that falls or slides as a whole (a drop, a push) sweeps boxes of its motion relative
+/// to the frame only, instead of boxes centimetres long that overlap everything.
+struct StepFrame {
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();  ///< m, world frame
+  Eigen::Vector3d end = Eigen::Vector3d::Zero();    ///< m, world frame
+  bool moving = false;                              ///< false: the world frame (start = end = 0)
+};
+
+/// The frame of the step from `x_start` to `x`: the per-coordinate medians of the positions,
+/// if they moved at least `min_motion` (m) in the step; else the world frame (a cloth at rest
+/// keeps the world's coordinates). `scratch` is reused.
+StepFrame step_frame(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
+                     double min_motion, std::vector<double>& scratch);
+
 class SpatialHash {
  public:
   /// `cell_size` (m): the typical edge length of the cloth.

@@ -166,5 +166,65 @@ TEST(CrossingGuard, HeldSheetStaysWhereTheGripperHasItAndTheTriangleStopsAbove) 
   EXPECT_FALSE(intersect(s.faces, fall.x));
 }
 
+// The broad phase works in a frame moving with the cloth (spatial_hash.h, StepFrame): a common
+// translation of every node changes no distance at any moment of the step, so the guard must
+// find the same crossing and stop it the same way, however fast the two sheets fly together.
+TEST(CrossingGuard, TheSameFallIsStoppedWhileBothSheetsFlyTogether) {
+  const V flight(0.04, -0.03, -0.02);  // m in the step: 12 m/s at 1/240 s
+  TwoSheets s;
+  std::vector<V> x = s.x_start;
+  for (int k = 4; k < 7; ++k) x[size_t(k)].z() = -0.003;
+  for (V& p : x) p += flight;
+  ASSERT_FALSE(intersect(s.faces, x));  // wholly through at the end, as at rest
+  std::vector<char> touched(7, 0);
+  CrossingGuard guard(s.faces, 0.01, 1e-4, 5e-4);
+  guard.apply(x, s.x_start, s.inverse_mass, {s.on_table, V::UnitZ()}, touched);
+  EXPECT_GT(guard.stats().impacts, 0);
+  const GuardedFall at_rest = guarded_fall(s);
+  for (size_t k = 0; k < 7; ++k) EXPECT_LT((x[k] - flight - at_rest.x[k]).norm(), 1e-9) << "node " << k;
+  for (int k = 4; k < 7; ++k) EXPECT_GT(x[size_t(k)].z(), sheet_height_at(s, x, x[size_t(k)])) << "node " << k;
+}
+
+/// A flat n × n sheet of `spacing` (m) at z = 0, two triangles per cell.
+struct Sheet {
+  std::vector<std::array<int, 3>> faces;
+  std::vector<V> x;
+};
+Sheet flat_sheet(int n, double spacing) {
+  Sheet sheet;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) sheet.x.push_back(V(i * spacing, j * spacing, 0));
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      const int a = j * n + i;
+      sheet.faces.push_back({a, a + 1, a + n + 1});
+      sheet.faces.push_back({a, a + n + 1, a + n});
+    }
+  return sheet;
+}
+
+// Before the moving frame, a sheet sliding at 12 m/s swept boxes 10 cm long in every step and
+// the guard paired every node with most of the sheet's faces.
+TEST(CrossingGuard, ASheetFlyingAsAWholeHasTheBroadPhaseOfASheetAtRest) {
+  const Sheet sheet = flat_sheet(20, 0.01);
+  const size_t n = sheet.x.size();
+  const std::vector<double> inverse_mass(n, 1.0);
+  const std::vector<char> on_table(n, 0);
+  auto pairs_after_one_step = [&](const V& motion) {
+    CrossingGuard guard(sheet.faces, 0.01, 1e-4, 5e-4);
+    std::vector<V> x = sheet.x;
+    for (V& p : x) p += motion;
+    std::vector<char> touched(n, 0);
+    guard.apply(x, sheet.x, inverse_mass, {on_table, V::UnitZ()}, touched);
+    EXPECT_EQ(guard.stats().impacts, 0);
+    EXPECT_EQ(guard.stats().broad_phases, 1);
+    return guard.stats().vertex_face_pairs + guard.stats().edge_edge_pairs;
+  };
+  const long at_rest = pairs_after_one_step(V(0, 0, 5e-4));  // below the frame's threshold
+  const long flying = pairs_after_one_step(V(0.05, 0.0, -0.01));
+  EXPECT_GT(at_rest, 0);
+  EXPECT_LE(flying, at_rest) << "at rest " << at_rest;
+}
+
 }  // namespace
 }  // namespace clothloop::sim_detail

@@ -199,6 +199,26 @@ Eigen::Vector3d border_moved_by_force(const Eigen::Vector3d& force, double durat
   return fixtures::border_moved_by_force(massspring_scene(20), force, duration).moved;
 }
 
+// Issue 17: a push far beyond anything a cloth on a table takes stops as a blow-up in its
+// first steps (the pushed nodes outrun kBlownUpSpeed), not after the contact layer spent tens
+// of seconds on the tearing cloth.
+TEST(MassSpringGripper, AHundredNewtonPushIsABlowUpInItsFirstSteps) {
+  const fixtures::FailedPush push = fixtures::push_until_it_fails(massspring_scene(20), {-100, 0, 0}, 0.5);
+  EXPECT_NE(push.message.find("blew up"), std::string::npos) << push.message;
+  EXPECT_LE(push.time, 0.03) << push.message;
+}
+
+// A push that throws the cloth off the table ends once the cloth has fallen below the table:
+// there is no floor, so settling would otherwise simulate its fall until settle_max_time.
+TEST(MassSpringGripper, AClothPushedOffTheTableStopsWhenItHasFallen) {
+  Scene scene = massspring_scene(20);
+  scene.table.size = {0.6, 0.6};  // the cloth's border 5 cm from the table's
+  scene.sim.settle_max_time = 5;
+  const fixtures::FailedPush push = fixtures::push_until_it_fails(scene, {3, 0, 0}, 0.5);
+  EXPECT_NE(push.message.find("fell off the table"), std::string::npos) << push.message;
+  EXPECT_LT(push.time, 2.0) << push.message;
+}
+
 TEST(MassSpringGripper, ForceBelowTheClothsFrictionDoesNotSlideIt) {
   // μ·M·g = 0.8 · 0.1 kg · g = 0.78 N holds the nearly inextensible cloth.
   EXPECT_LT(border_moved_by_force({-0.5, 0, 0}, 0.2).norm(), 0.005);

@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "clothloop/core/errors.h"
 #include "clothloop/core/scene.h"
 #include "clothloop/core/table.h"
 #include "clothloop/sim/physical_checks.h"
@@ -95,6 +96,25 @@ inline ForcePush border_moved_by_force(const Scene& scene, const Eigen::Vector3d
                 duration);
   const SettleResult settled = settle(*sim, scene.sim);
   return {sim->state().mesh.positions[edge_middle] - start.mesh.positions[edge_middle], settled};
+}
+
+/// How a force-mode push of the middle of the −x border followed by a settle failed: the
+/// SimulationError's message and the simulated time it stopped at ("" if it did not fail).
+struct FailedPush {
+  std::string message;
+  double time = 0;
+};
+inline FailedPush push_until_it_fails(const Scene& scene, const Eigen::Vector3d& force, double duration) {
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+  const size_t edge_middle = size_t(scene.cloth.resolution[0] * (scene.cloth.resolution[1] / 2));
+  try {
+    execute_force(*sim, scene.gripper, scene.cloth.thickness, sim->state().mesh.positions[edge_middle].head<2>(),
+                  force, duration);
+    settle(*sim, scene.sim);
+  } catch (const SimulationError& e) {
+    return {e.what(), sim->time()};
+  }
+  return {"", sim->time()};
 }
 
 }  // namespace clothloop::fixtures
