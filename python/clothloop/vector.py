@@ -19,20 +19,29 @@ def _strip(info):
     return info
 
 
-def _worker(connection, scene, kwargs):
+def _worker(connection, scene, kwargs, autoreset):
     from clothloop import FlattenEnv  # in the worker process
 
     env = FlattenEnv(scene, **kwargs)
+    reset_options = None  # the options of the last explicit reset, reused by an automatic one
     while True:
         command, argument = connection.recv()
         try:
             if command == "reset":
-                seed, options = argument
-                obs, info = env.reset(seed=seed, options=options)
+                seed, reset_options = argument
+                obs, info = env.reset(seed=seed, options=reset_options)
                 result = (obs, _strip(info))
             elif command == "step":
                 obs, reward, terminated, truncated, info = env.step(argument)
-                result = (obs, reward, terminated, truncated, _strip(info))
+                info = _strip(info)
+                if autoreset and (terminated or truncated):
+                    # Gymnasium's convention: the episode's last observation and info go in
+                    # the info of the first observation of the next episode.
+                    final_obs, final_info = obs, info
+                    obs, info = env.reset(seed=None, options=reset_options)
+                    info = _strip(info)
+                    info["final_observation"], info["final_info"] = final_obs, final_info
+                result = (obs, reward, terminated, truncated, info)
             elif command == "close":
                 env.close()
                 connection.send(("ok", None))
@@ -51,10 +60,14 @@ class VectorEnv:
     or None; options one dict for all or a list of n. step(actions): n actions. Both return the
     observations stacked along a first axis of length n (obs["depth"] is (n, H, W)), rewards,
     terminated and truncated as arrays of n, and a list of n info dicts (without "perception").
-    No automatic reset: call reset() when an environment is done.
+    autoreset=False: call reset() when an environment is done. autoreset=True: an environment
+    whose step ends its episode (terminated or truncated) is reset at once, with seed None (its
+    next seed) and the options of its last reset(); the step returns the new episode's first
+    observation, and its info holds the finished episode's last one in "final_observation" and
+    "final_info" (Gymnasium's convention).
     """
 
-    def __init__(self, n, scene=None, **kwargs):
+    def __init__(self, n, scene=None, autoreset=False, **kwargs):
         from clothloop import Scene
 
         if not isinstance(n, int) or n < 1:
@@ -65,7 +78,7 @@ class VectorEnv:
         self._connections, self._processes = [], []
         for _ in range(n):
             parent, child = context.Pipe()
-            process = context.Process(target=_worker, args=(child, scene, kwargs), daemon=True)
+            process = context.Process(target=_worker, args=(child, scene, kwargs, bool(autoreset)), daemon=True)
             process.start()
             child.close()
             self._connections.append(parent)

@@ -251,6 +251,28 @@ def test_vector_env_equals_sequential_envs(small_scene):
         clothloop.VectorEnv(1, small_scene).reset(seed=[1, 2])
 
 
+def test_vector_env_autoreset_starts_the_next_episode_as_a_sequential_reset_would(small_scene):
+    # max_steps=1: every step ends an episode (truncated, if not terminated), so each
+    # environment resets itself.
+    actions = [np.array([0.0, 0.0, 1.0, 0.0, 0.04]), np.array([0.02, 0.0, 0.0, 1.0, 0.03])]
+    vector = clothloop.VectorEnv(2, small_scene, autoreset=True, max_steps=1)
+    try:
+        vector.reset(seed=5, options={"drops": 1})
+        obs, _, terminated, truncated, infos = vector.step(actions)
+    finally:
+        vector.close()
+    assert (terminated | truncated).all()
+    for i in range(2):
+        env = clothloop.FlattenEnv(small_scene, max_steps=1)
+        env.reset(seed=5 + i, options={"drops": 1})
+        last_obs, _, _, _, last_info = env.step(actions[i])
+        next_obs, next_info = env.reset(options={"drops": 1})
+        assert np.array_equal(infos[i]["final_observation"]["depth"], last_obs["depth"])
+        assert infos[i]["final_info"]["flatness"] == last_info["flatness"]
+        assert np.array_equal(obs["depth"][i], next_obs["depth"])
+        assert infos[i]["steps"] == 0 and infos[i]["seed"] == next_info["seed"]
+
+
 def test_a_blown_up_cloth_raises_simulation_error_and_reset_recovers(small_scene):
     # A 1000 N push on a 5 mm grasp of a 0.1 kg cloth blows it up at once (the simulator's own check).
     scene = small_scene.with_overrides({"planner": {"mode": "force", "force_max": 1000}, "gripper.radius": 0.005})

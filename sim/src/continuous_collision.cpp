@@ -132,8 +132,28 @@ int sign_changes(const std::array<double, 4>& k, std::array<SignChange, 3>& root
 
 }  // namespace
 
+namespace {
+
+// True if the boxes swept by the two primitives' points over the step lie more than twice the
+// tolerance apart along an axis. Every point of a primitive stays in its box at every moment
+// (the motions are linear), so the primitives never come within the tolerance and neither
+// test below could find an impact: this rejects most broad-phase pairs before the cubic (the
+// factor two covers rounding in Motion::at). The results are those without it.
+template <size_t M, size_t N>
+bool swept_apart(const std::array<const Motion*, M>& first, const std::array<const Motion*, N>& second,
+                 double tolerance) {
+  Eigen::AlignedBox3d u, w;
+  for (const Motion* m : first) u.extend(m->x0).extend(m->x1);
+  for (const Motion* m : second) w.extend(m->x0).extend(m->x1);
+  const double gap = 2 * tolerance;
+  return (u.min() - w.max()).maxCoeff() > gap || (w.min() - u.max()).maxCoeff() > gap;
+}
+
+}  // namespace
+
 std::optional<Impact> vertex_face_impact(const Motion& p, const Motion& a, const Motion& b, const Motion& c,
                                          double tolerance) {
+  if (swept_apart<1, 3>({&p}, {&a, &b, &c}, tolerance)) return std::nullopt;
   // f(t) = (p − a) · ((b − a) × (c − a)): the signed distance of p to the plane, times twice
   // the triangle's area.
   const Vector3d da = a.x1 - a.x0;
@@ -166,6 +186,7 @@ std::optional<Impact> vertex_face_impact(const Motion& p, const Motion& a, const
 
 std::optional<Impact> edge_edge_impact(const Motion& p, const Motion& q, const Motion& r, const Motion& s,
                                        double tolerance) {
+  if (swept_apart<2, 2>({&p, &q}, {&r, &s}, tolerance)) return std::nullopt;
   // f(t) = (r − p) · ((q − p) × (s − r)); the relative position (edge 1 − edge 2) along the
   // common normal N = (q − p) × (s − r) is −f.
   const Vector3d dp = p.x1 - p.x0;

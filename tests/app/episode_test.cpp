@@ -146,13 +146,16 @@ TEST_F(SmallClothEpisode, EveryIterationIsLoggedWithTheSchemaOfDesign) {
 
 TEST(RunCommand, WritesEveryPromisedFileAndADecodableVideo) {
   const auto dir = scratch_dir();
-  write_text(dir / "small.yaml", "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0, seed: 5}\n"
+  // Seed 4 crumples this cloth into wrinkles (a crumple can land flat: seed 5 does since the
+  // broad phases of session 7), so the run acts and its video holds more than the first frames.
+  write_text(dir / "small.yaml", "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0, seed: 4}\n"
                                  "crumple: {drops: 2, lift_height: [0.3, 0.4]}\nplanner: {max_iterations: 2}\n");
   const auto result = run_clothloop("run --scene " + (dir / "small.yaml").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(result.exit_code, 0) << result.output;
   for (const char* file : {"crumpled.ply", "final.ply", "log.jsonl", "summary.json", "flatness.png", "report.md",
                            "video.mp4"})
     EXPECT_TRUE(std::filesystem::exists(dir / "out" / file)) << file;
+  ASSERT_NE(result.output.find("flattened in 2 actions"), std::string::npos) << result.output;
   cv::VideoCapture video((dir / "out" / "video.mp4").string());
   ASSERT_TRUE(video.isOpened());
   EXPECT_GT(video.get(cv::CAP_PROP_FRAME_COUNT), 10);
