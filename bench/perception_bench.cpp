@@ -26,47 +26,54 @@ using namespace clothloop;
 
 // ---- fixtures: depth images shared by the benchmarks -------------------------------------
 
-// A crumpled-looking synthetic cloth seen by the default camera (1 m above the table,
-// 640×480): a 0.4 m square, 2 mm thick, with a dozen wrinkles of 5–20 mm in random directions
-// (fixed pseudo-random numbers), ray cast per pixel.
-const cv::Mat1f& synthetic_depth() {
-  static const cv::Mat1f depth = [] {
-    const Camera camera = Camera::looking_down(1.0);
-    struct Ridge { double amplitude, sigma, x, y, angle; };
-    std::vector<Ridge> ridges;
-    unsigned state = 12345;
-    const auto next = [&] { state = state * 1103515245u + 12345u; return double((state >> 8) & 0xffff) / 65535.0; };
-    for (int i = 0; i < 12; ++i)
-      ridges.push_back({0.005 + 0.015 * next(), 0.004 + 0.008 * next(), -0.15 + 0.3 * next(), -0.15 + 0.3 * next(), std::numbers::pi * next()});
-    const auto height = [&](double x, double y) {
-      if (std::abs(x) > 0.2 || std::abs(y) > 0.2) return 0.0;
-      double h = 0.002;
-      for (const Ridge& r : ridges) {
-        const double d = -(x - r.x) * std::sin(r.angle) + (y - r.y) * std::cos(r.angle);
-        h += r.amplitude * std::exp(-d * d / (2 * r.sigma * r.sigma));
+// The default camera (1 m above the table, 640×480) with `scale` times its pixels a side and
+// its focal length: the same view, finer.
+Camera scaled_camera(int scale) {
+  return Camera::looking_down(1.0, 640 * scale, 480 * scale, 525.0 * scale, 525.0 * scale);
+}
+
+// A crumpled-looking synthetic cloth seen by `camera`: a 0.4 m square, 2 mm thick, with a
+// dozen wrinkles of 5–20 mm in random directions (fixed pseudo-random numbers), ray cast per
+// pixel.
+cv::Mat1f synthetic_depth_seen_by(const Camera& camera) {
+  struct Ridge { double amplitude, sigma, x, y, angle; };
+  std::vector<Ridge> ridges;
+  unsigned state = 12345;
+  const auto next = [&] { state = state * 1103515245u + 12345u; return double((state >> 8) & 0xffff) / 65535.0; };
+  for (int i = 0; i < 12; ++i)
+    ridges.push_back({0.005 + 0.015 * next(), 0.004 + 0.008 * next(), -0.15 + 0.3 * next(), -0.15 + 0.3 * next(), std::numbers::pi * next()});
+  const auto height = [&](double x, double y) {
+    if (std::abs(x) > 0.2 || std::abs(y) > 0.2) return 0.0;
+    double h = 0.002;
+    for (const Ridge& r : ridges) {
+      const double d = -(x - r.x) * std::sin(r.angle) + (y - r.y) * std::cos(r.angle);
+      h += r.amplitude * std::exp(-d * d / (2 * r.sigma * r.sigma));
+    }
+    return h;
+  };
+  cv::Mat1f out(camera.height, camera.width);
+  const Eigen::Vector3d origin = camera.centre();
+  for (int v = 0; v < camera.height; ++v)
+    for (int u = 0; u < camera.width; ++u) {
+      const Eigen::Vector3d ray = camera.point_in_world(u, v, 1.0) - origin;
+      double t = -origin.z() / ray.z();
+      for (int i = 0; i < 30; ++i) {  // fixed point: z(t) = h(x(t), y(t))
+        const Eigen::Vector3d p = origin + t * ray;
+        t = (height(p.x(), p.y()) - origin.z()) / ray.z();
       }
-      return h;
-    };
-    cv::Mat1f out(camera.height, camera.width);
-    const Eigen::Vector3d origin = camera.centre();
-    for (int v = 0; v < camera.height; ++v)
-      for (int u = 0; u < camera.width; ++u) {
-        const Eigen::Vector3d ray = camera.point_in_world(u, v, 1.0) - origin;
-        double t = -origin.z() / ray.z();
-        for (int i = 0; i < 30; ++i) {  // fixed point: z(t) = h(x(t), y(t))
-          const Eigen::Vector3d p = origin + t * ray;
-          t = (height(p.x(), p.y()) - origin.z()) / ray.z();
-        }
-        out(v, u) = float(t);
-      }
-    return out;
-  }();
-  return depth;
+      out(v, u) = float(t);
+    }
+  return out;
 }
 
 const Camera& synthetic_camera() {
-  static const Camera camera = Camera::looking_down(1.0);
+  static const Camera camera = scaled_camera(1);
   return camera;
+}
+
+const cv::Mat1f& synthetic_depth() {
+  static const cv::Mat1f depth = synthetic_depth_seen_by(synthetic_camera());
+  return depth;
 }
 
 // A real Kinect image from the repository's test data (tests/data/real, CloPeMa licence there;
@@ -170,6 +177,21 @@ void BM_PerceiveReal(benchmark::State& state, WrinkleMethod method) {
 }
 BENCHMARK_CAPTURE(BM_PerceiveReal, geometry, WrinkleMethod::geometry)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PerceiveReal, clustering, WrinkleMethod::clustering)->Unit(benchmark::kMillisecond);
+
+// Issue 13's scaling: the whole pipeline as episodes run it (table plane from the pose, the
+// method's wrinkles, the local index from geometry) at 640 × 480 (arg 1) and 1280 × 960 (2).
+void BM_PerceiveSyntheticAtScale(benchmark::State& state, WrinkleMethod method) {
+  const Camera camera = scaled_camera(int(state.range(0)));
+  const cv::Mat1f depth = synthetic_depth_seen_by(camera);
+  PerceptionOptions options = PerceptionOptions::known_table({Eigen::Vector3d::UnitZ(), 0.0}, 0.25);
+  options.method = method;
+  for (auto _ : state) benchmark::DoNotOptimize(perceive(depth, camera, options));
+  state.counters["pixels"] = double(camera.width) * camera.height;
+}
+BENCHMARK_CAPTURE(BM_PerceiveSyntheticAtScale, geometry, WrinkleMethod::geometry)
+    ->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PerceiveSyntheticAtScale, clustering, WrinkleMethod::clustering)
+    ->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
