@@ -22,6 +22,7 @@ add_library(clothloop_app STATIC
   episode.cpp
   episode_log.cpp
   episode_recorder.cpp
+  lookahead.cpp
   physical_checks_json.cpp
   pull_outcome.cpp
   flatten_commands.cpp
@@ -38,8 +39,9 @@ add_library(clothloop_app STATIC
   suite_command.cpp
   ${generated}/default_calibration_json.h)
 target_include_directories(clothloop_app PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${generated})
+find_package(Threads REQUIRED)  # the look-ahead's candidate threads
 target_link_libraries(clothloop_app PUBLIC
-  clothloop_planner clothloop_perception clothloop_render clothloop_sim clothloop_image_io clothloop_core
+  Threads::Threads clothloop_planner clothloop_perception clothloop_render clothloop_sim clothloop_image_io clothloop_core
   opencv_imgproc nlohmann_json::nlohmann_json CLI11::CLI11 spdlog::spdlog fmt::fmt PkgConfig::HDF5)
 
 add_executable(clothloop main.cpp)

@@ -8,6 +8,7 @@
 #include "app/depth_camera.h"
 #include "app/episode_log.h"
 #include "app/episode_recorder.h"
+#include "app/lookahead.h"
 #include "app/plots.h"
 #include "app/scene_perception.h"
 #include "app/scene_camera.h"
@@ -126,6 +127,8 @@ class EpisodeRun {
         depth_camera_(scene, camera_),
         sim_(make_simulator(scene, initial)),
         perception_options_(scene_perception_options(scene, wrinkle_method_of(options.method), options.calibration)) {
+    if (options.method == PlannerMethod::lookahead)
+      lookahead_.emplace(scene, perception_options_, scene.planner.lookahead_threads);
     if (options.video) start_video();
     if (options.record)
       recorder_.emplace(options.out_dir / "episode.h5", camera_,
@@ -158,6 +161,7 @@ class EpisodeRun {
     std::optional<Action> action;
     if (target_reached(scene_, o.perception.flatness)) halt_reason = "target reached";
     else if (iteration >= scene_.planner.max_iterations) halt_reason = "max iterations";
+    else if (lookahead_) action = look_ahead(o, iteration, record, halt_reason);
     else if (!(action = plan_action(scene_, options_.method, o.perception, iteration))) halt_reason = "no wrinkle";
     record.wall_s.plan = seconds_since(t);
     if (action) record.action = LoggedAction{*action, scene_.planner.mode};
@@ -182,7 +186,10 @@ class EpisodeRun {
   /// restored, so everything written stays valid, and the log says why.
   bool execute(const Action& action, EpisodeRecord& record, EpisodeResult& result) {
     const ClothState before = sim_->state();
-    const double time_before = sim_->time();
+    const double time_before = sim_time();
+    // The look-ahead predicted this pull on a fresh simulator from `before`: execute it on
+    // one too, so the outcome is exactly the prediction (the simulated clock carries on).
+    if (lookahead_) restart_simulator(before);
     try {
       auto t = Clock::now();
       const std::vector<int> grasped = nodes_to_grasp(before, action.grasp_xy, scene_.gripper.radius, scene_.cloth.thickness);
@@ -196,7 +203,7 @@ class EpisodeRun {
       ++result.actions;
       return true;
     } catch (const SimulationError& e) {
-      sim_ = make_simulator(scene_, before);
+      restart_simulator(before);
       failed_at_time_ = time_before;
       result.halt_reason = std::string("simulation failed: ") + e.what();
       record.error = e.what();
@@ -232,16 +239,35 @@ class EpisodeRun {
   }
 
  private:
+  /// The look-ahead's pull (its decision goes into the record); none, with the reason, when
+  /// there is no wrinkle or the simulator failed on every candidate.
+  std::optional<Action> look_ahead(const EpisodeObservation& o, int iteration, EpisodeRecord& record,
+                                   std::string& halt_reason) {
+    LookaheadDecision decision = lookahead_->decide(sim_->state(), o.perception, iteration);
+    std::optional<Action> action;
+    if (decision.candidates.empty()) halt_reason = "no wrinkle";
+    else if (decision.chosen < 0) halt_reason = "simulation failed on every look-ahead candidate";
+    else action = decision.candidates[size_t(decision.chosen)].action;
+    record.lookahead = std::move(decision);
+    return action;
+  }
+
+  /// A fresh simulator from `state`, its clock continuing the episode's.
+  void restart_simulator(const ClothState& state) {
+    time_offset_ += sim_->time();
+    sim_ = make_simulator(scene_, state);
+  }
+
   void start_video() {
     video_.emplace(options_.out_dir / "video.mp4", camera_, table_top_in_world(scene_));
-    video_->clock().next_due_s = sim_->time();
+    video_->clock().next_due_s = sim_time();
     record_frame_ = [this](const ClothSimulator& s) {
-      const int due = video_->clock().frames_due(s.time());
+      const int due = video_->clock().frames_due(time_offset_ + s.time());
       if (due > 0) video_->add(depth_camera_.picture(s.state().mesh), due);
     };
   }
 
-  double sim_time() const { return failed_at_time_ >= 0 ? failed_at_time_ : sim_->time(); }
+  double sim_time() const { return failed_at_time_ >= 0 ? failed_at_time_ : time_offset_ + sim_->time(); }
 
   static void print_progress(const EpisodeRecord& r, const std::string& halt_reason) {
     const Flatness& f = r.flatness;
@@ -257,12 +283,14 @@ class EpisodeRun {
   DepthCamera depth_camera_;
   std::unique_ptr<ClothSimulator> sim_;
   PerceptionOptions perception_options_;
+  std::optional<Lookahead> lookahead_;       ///< method lookahead
   std::optional<EpisodeVideo> video_;
   std::optional<EpisodeRecorder> recorder_;  ///< --record: episode.h5
   ClothState observed_state_;                ///< --record: the state the last observation saw
   cv::Mat3b observed_rgb_;                   ///< --record: its RGB picture
   StepObserver record_frame_;   ///< adds video frames while the simulator steps (empty: no video)
   double failed_at_time_ = -1;  ///< simulated time of a pull that failed (the simulator restarts)
+  double time_offset_ = 0;      ///< simulated time before the current simulator was made (s)
 };
 
 }  // namespace
@@ -287,6 +315,9 @@ std::optional<Action> plan_action(const Scene& scene, PlannerMethod method, cons
   switch (method) {
     case PlannerMethod::random: return plan_random(map, scene.planner, scene.sim.seed * 1000003u + unsigned(iteration));
     case PlannerMethod::corner: return plan_corner(map, scene.planner);
+    // Without the simulator (e.g. FlattenEnv's "anything left to pull?") the look-ahead's
+    // candidates reduce to the geometry heuristic's pull; episodes use app/lookahead.h.
+    case PlannerMethod::lookahead: return plan_heuristic(map, perception.wrinkles, scene.planner, PlannerMethod::geometry);
     case PlannerMethod::geometry:
     case PlannerMethod::clustering: break;
   }

@@ -78,6 +78,43 @@ PullOutcome outcome_from_json(const json& value, const std::string& where) {
   return o;
 }
 
+json lookahead_json(const LookaheadDecision& d, PullMode mode) {
+  json candidates = json::array();
+  for (const LookaheadCandidate& c : d.candidates) {
+    json out = {{"action", action_json(LoggedAction{c.action, mode})},
+                {"distance_factor", c.distance_factor},
+                {"predicted", c.predicted ? flatness_json(*c.predicted) : json()},
+                {"coverage_mesh", c.coverage_mesh}};
+    if (c.error) out["error"] = *c.error;
+    candidates.push_back(out);
+  }
+  return {{"chosen", d.chosen}, {"threads", d.threads}, {"cpu_s", d.cpu_s}, {"candidates", candidates}};
+}
+
+LookaheadDecision lookahead_from_json(const json& value, const std::string& where) {
+  const Fields f(value, where);
+  LookaheadDecision d;
+  d.chosen = f.get<int>("chosen");
+  d.threads = f.get<int>("threads");
+  d.cpu_s = f.get<double>("cpu_s");
+  const json& candidates = f.at("candidates");
+  if (!candidates.is_array()) throw InputError(where + ": candidates: must be an array");
+  for (size_t k = 0; k < candidates.size(); ++k) {
+    const std::string at = where + ": candidates[" + std::to_string(k) + "]";
+    const Fields c(candidates[k], at);
+    LookaheadCandidate candidate;
+    candidate.action = action_from_json(c.at("action"), at + ": action").action;
+    candidate.distance_factor = c.get<double>("distance_factor");
+    if (c.has("predicted")) candidate.predicted = flatness_from_json(c.at("predicted"), at + ": predicted");
+    candidate.coverage_mesh = c.get<double>("coverage_mesh");
+    candidate.error = c.optional<std::string>("error");
+    d.candidates.push_back(candidate);
+  }
+  if (d.chosen < -1 || d.chosen >= int(d.candidates.size()))
+    throw InputError(where + ": chosen: must be -1 or the index of a candidate");
+  return d;
+}
+
 StageTimes times_from_json(const json& value, const std::string& where) {
   const Fields f(value, where);
   return {f.get<double>("render"), f.get<double>("perceive"), f.get<double>("plan"), f.optional<double>("execute"),
@@ -111,6 +148,7 @@ json record_json(const EpisodeRecord& r) {
   if (r.settled) out["settled"] = *r.settled;
   if (r.error) out["error"] = *r.error;
   if (r.outcome) out["outcome"] = outcome_json(*r.outcome);
+  if (r.lookahead) out["lookahead"] = lookahead_json(*r.lookahead, r.action ? r.action->mode : PullMode::drag);
   return out;
 }
 
@@ -127,6 +165,7 @@ EpisodeRecord record_from_json(const json& value, const std::string& where) {
   r.settled = f.optional<bool>("settled");
   r.error = f.optional<std::string>("error");
   if (f.has("outcome")) r.outcome = outcome_from_json(f.at("outcome"), where + ": outcome");
+  if (f.has("lookahead")) r.lookahead = lookahead_from_json(f.at("lookahead"), where + ": lookahead");
   r.sim_time_s = f.get<double>("sim_time_s");
   r.wall_s = times_from_json(f.at("wall_s"), where + ": wall_s");
   return r;

@@ -29,6 +29,24 @@ struct LoggedAction {
   PullMode mode = PullMode::drag;
 };
 
+/// One pull the look-ahead planner tried (app/lookahead.h, issue 15 item 3) and what the
+/// simulator said it would do.
+struct LookaheadCandidate {
+  Action action;                      ///< the pull tried: method lookahead, its wrinkle_rank, scaled size
+  double distance_factor = 1.0;       ///< its size over the geometry heuristic's pull for that wrinkle
+  std::optional<Flatness> predicted;  ///< perceived flatness after it settled; none: the simulator failed
+  double coverage_mesh = 0;           ///< ground-truth coverage after it (ratio to the flat area)
+  std::optional<std::string> error;   ///< the SimulationError that ended it (such a candidate is never chosen)
+};
+
+/// What one look-ahead decision tried and which pull it executed, so a log shows why.
+struct LookaheadDecision {
+  std::vector<LookaheadCandidate> candidates;  ///< top-K wrinkles × distance factors, in that order
+  int chosen = -1;                             ///< index of the executed candidate; −1: none
+  int threads = 1;                             ///< threads that simulated the candidates
+  double cpu_s = 0;                            ///< process CPU time of the decision (s, every thread)
+};
+
 /// One iteration of an episode: what perception measured, the state, the pull and its outcome.
 struct EpisodeRecord {
   int iteration = 0;
@@ -41,6 +59,7 @@ struct EpisodeRecord {
   std::optional<bool> settled;             ///< after the pull: did the cloth settle in time
   std::optional<std::string> error;        ///< the pull failed in the simulator (episode ends)
   std::optional<PullOutcome> outcome;      ///< what the pull did (none: no pull, or it failed)
+  std::optional<LookaheadDecision> lookahead;  ///< method lookahead: what it tried
   double sim_time_s = 0;                   ///< simulated time after the iteration (s)
   StageTimes wall_s;
 };

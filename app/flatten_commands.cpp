@@ -87,9 +87,10 @@ void add_flatten_command(CLI::App& app, const GlobalOptions& global) {
   });
 }
 
-/// `run`: the main job, crumple then flatten with geometry-based perception, video included.
-void run(const std::string& scene_path, const std::string& backend, const std::filesystem::path& dir, bool record,
-         const GlobalOptions& global) {
+/// `run`: the main job, crumple then flatten (geometry-based perception unless `--method`),
+/// video included.
+void run(const std::string& scene_path, const std::string& backend, const std::string& method,
+         const std::filesystem::path& dir, bool record, const GlobalOptions& global) {
   refuse_overwriting_inputs({scene_path, scene_path.empty() ? "" : calibration_beside(scene_path)}, {}, {dir});
   const Scene scene = load_scene_option(scene_path, backend);
   const auto start = std::chrono::steady_clock::now();
@@ -98,7 +99,7 @@ void run(const std::string& scene_path, const std::string& backend, const std::f
   spdlog::info("crumpled with {} grasp-and-drops (seed {}) in {:.1f} s", scene.crumple.drops, scene.sim.seed,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   EpisodeOptions options;
-  options.method = PlannerMethod::geometry;
+  options.method = method.empty() ? PlannerMethod::geometry : parse_choice<PlannerMethod>(method, "--method");
   options.out_dir = dir;
   options.video = true;
   options.record = record;
@@ -118,13 +119,16 @@ void add_run_command(CLI::App& app, const GlobalOptions& global) {
   auto out = std::make_shared<std::string>("out/run");
   auto backend = std::make_shared<std::string>();
   auto record = std::make_shared<bool>(false);
+  auto method = std::make_shared<std::string>();
   add_scene_option(cmd, *scene_path);
   add_backend_option(cmd, *backend);
   cmd->add_option("--out", *out, "Output folder")->capture_default_str();
+  cmd->add_option("--method", *method, choice_names<PlannerMethod>() + " (default: geometry)")
+      ->check(choice_of<PlannerMethod>());
   add_record_option(cmd, *record);
   cmd->callback([=, &global] {
     configure_logging(global);
-    run(*scene_path, *backend, *out, *record, global);
+    run(*scene_path, *backend, *method, *out, *record, global);
   });
 }
 

@@ -67,3 +67,6 @@ planner:
   pull_max: 0.12            # m, drag distance at force_max
   max_iterations: 40
   halt_global_flatness: null
+  lookahead_candidates: 3   # method lookahead: top-K wrinkles tried
+  lookahead_distances: [0.5, 1.0, 2.0]  # ... at these factors of the heuristic's drag distance
+  lookahead_threads: 2      # ... simulated on this many threads (results do not depend on it)

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <type_traits>
@@ -32,7 +33,8 @@ struct NameTable<PlannerMethod> {
   static constexpr std::pair<PlannerMethod, const char*> entries[] = {{PlannerMethod::geometry, "geometry"},
                                                                       {PlannerMethod::clustering, "clustering"},
                                                                       {PlannerMethod::random, "random"},
-                                                                      {PlannerMethod::corner, "corner"}};
+                                                                      {PlannerMethod::corner, "corner"},
+                                                                      {PlannerMethod::lookahead, "lookahead"}};
 };
 template <>
 struct NameTable<PullMode> {
@@ -148,6 +150,8 @@ class Section {
   static bool finite(const T& value) {
     if constexpr (std::is_floating_point_v<T>) return std::isfinite(value);
     else if constexpr (std::is_same_v<T, std::array<double, 2>>) return std::isfinite(value[0]) && std::isfinite(value[1]);
+    else if constexpr (std::is_same_v<T, std::vector<double>>)
+      return std::all_of(value.begin(), value.end(), [](double x) { return std::isfinite(x); });
     else return true;
   }
 
@@ -327,6 +331,9 @@ void read_planner(Section s, PlannerParams& p) {
   s.read("pull_max", p.pull_max);
   s.read("max_iterations", p.max_iterations);
   s.read("halt_global_flatness", p.halt_global_flatness);
+  s.read("lookahead_candidates", p.lookahead_candidates);
+  s.read("lookahead_distances", p.lookahead_distances);
+  s.read("lookahead_threads", p.lookahead_threads);
   s.reject_unknown_keys();
   s.check("force_min", positive(p.force_min), "must be > 0 (N)");
   s.check("score_for_max", positive(p.score_for_max), "must be > 0");
@@ -338,6 +345,12 @@ void read_planner(Section s, PlannerParams& p) {
   s.check("max_iterations", p.max_iterations >= 0 && p.max_iterations <= 10000, "must be in [0, 10000]");
   s.check("halt_global_flatness", !p.halt_global_flatness ||
               (*p.halt_global_flatness >= 0 && *p.halt_global_flatness <= 100), "must be in [0, 100] %");
+  s.check("lookahead_candidates", p.lookahead_candidates >= 1 && p.lookahead_candidates <= 10, "must be in [1, 10]");
+  const auto& d = p.lookahead_distances;
+  s.check("lookahead_distances", !d.empty() && d.size() <= 8 && std::all_of(d.begin(), d.end(), [](double f) {
+            return f > 0 && f <= 4;
+          }), "must be a list of 1 to 8 factors of the heuristic's drag distance, each in (0, 4]");
+  s.check("lookahead_threads", p.lookahead_threads >= 1 && p.lookahead_threads <= 64, "must be in [1, 64]");
 }
 
 }  // namespace

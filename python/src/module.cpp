@@ -317,6 +317,10 @@ PYBIND11_MODULE(_clothloop, m) {
   m.def("plan", [](const PyPerception& perception, std::optional<std::string> method, const py::object& scene,
                    int iteration) -> py::object {
           const PlannerMethod planner = method_named(method.value_or(perception.method));
+          // The look-ahead needs the simulated state, which a perception does not hold.
+          if (planner == PlannerMethod::lookahead)
+            throw InputError("method: 'lookahead' plans with the simulator and is not available from a perception; "
+                             "run it with `clothloop flatten --method lookahead`");
           if (to_string(wrinkle_method_of(planner)) != perception.method)
             throw InputError("method: '" + std::string(name_of(planner)) + "' plans on " +
                              to_string(wrinkle_method_of(planner)) + " wrinkles but the perception holds " +
@@ -327,7 +331,7 @@ PYBIND11_MODULE(_clothloop, m) {
           return action_to_python(*action);
         },
         py::arg("perception"), py::arg("method") = py::none(), py::arg("scene") = py::none(), py::arg("iteration") = 0,
-        "The planner's pull for a perception (the paper's heuristic for geometry/clustering; random, corner), "
+        "The planner's pull for a perception (the paper's heuristic for geometry/clustering; random, corner; not lookahead, which needs the simulator), "
         "as an action dict FlattenEnv.step accepts; None when there is nothing to pull.");
 
   py::class_<FlattenEnv>(m, "FlattenEnv", "Gymnasium-style cloth-flattening environment (docs/python.md).")

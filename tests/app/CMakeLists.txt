@@ -30,3 +30,8 @@ clothloop_test(slurm_tests
 clothloop_test(episode_recorder_tests
   SOURCES episode_recorder_test.cpp
   LIBS clothloop_sim PkgConfig::HDF5 nlohmann_json::nlohmann_json opencv_imgcodecs opencv_core)
+# The look-ahead planner (issue 15 item 3): a folded cloth, its candidates simulated on one and
+# two threads, one look-ahead episode (about a minute).
+clothloop_test(lookahead_tests
+  SOURCES lookahead_test.cpp
+  LIBS clothloop_app)

@@ -95,11 +95,11 @@ TEST(SceneChoices, OneNameTablePerChoiceForYamlAndCommandLine) {
   EXPECT_EQ(parse_scene("planner: {mode: force}", "s.yaml").planner.mode, PullMode::force);
   EXPECT_EQ(parse_scene("camera: {noise: kinect}", "s.yaml").camera.noise, SensorNoise::kinect);
   EXPECT_FALSE(choice_named<PullMode>("Drag"));  // names are exact
-  EXPECT_EQ(choice_names<PlannerMethod>(), "geometry, clustering, random or corner");
+  EXPECT_EQ(choice_names<PlannerMethod>(), "geometry, clustering, random, corner or lookahead");
   // A wrong name: the key, its line and the names allowed (YAML), or where it came from (CLI).
   const std::string e = error_of("planner:\n  method: magic\n");
   EXPECT_NE(e.find("scene.yaml:2"), std::string::npos) << e;
-  EXPECT_NE(e.find("'method' must be geometry, clustering, random or corner"), std::string::npos) << e;
+  EXPECT_NE(e.find("'method' must be geometry, clustering, random, corner or lookahead"), std::string::npos) << e;
   try {
     parse_choice<SensorNoise>("kinnect", "--noise");
     FAIL();

@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "clothloop/core/fabric.h"
 
@@ -29,9 +30,10 @@ enum class DepthSource {
   points,  ///< the paper's path: visible particles, hidden-point removal, cubic range map
 };
 
-/// The flattening planner (planner.method, `--method`): the paper's two perception methods
-/// and two baselines.
-enum class PlannerMethod { geometry, clustering, random, corner };
+/// The flattening planner (planner.method, `--method`): the paper's two perception methods,
+/// two baselines, and the look-ahead upper bound (issue 15 item 3: the geometry planner's pulls
+/// tried on copies of the simulated state, the best outcome executed; app/lookahead.h).
+enum class PlannerMethod { geometry, clustering, random, corner, lookahead };
 
 /// How a planned pull is executed (planner.mode).
 enum class PullMode {
@@ -184,6 +186,17 @@ struct PlannerParams {
   double pull_max = 0.12;                      ///< m: drag distance at force_max
   int max_iterations = 40;
   std::optional<double> halt_global_flatness;  ///< % normalised global flatness; none = off
+  // `method: lookahead` only (docs/flattening.md "Look-ahead"):
+  /// K: the top-K wrinkles by score whose geometry pulls are tried (1..10).
+  int lookahead_candidates = 3;
+  /// Drag distances tried per wrinkle, as factors of the distance the geometry heuristic plans
+  /// for it (1 = the heuristic's own pull; each in (0, 4], 1..8 of them). Factors, not metres,
+  /// so the candidates follow pull_sizing and the workspace rule, and the heuristic's own
+  /// choice is always among them (with 1 listed).
+  std::vector<double> lookahead_distances{0.5, 1.0, 2.0};
+  /// Threads that simulate the candidates (1..64); each has its own simulator and renderer.
+  /// Results do not depend on it (tested).
+  int lookahead_threads = 2;
 };
 
 /// The paper's own simulator (`sim.backend: massspring`, docs/massspring.md): particles joined
