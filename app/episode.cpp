@@ -103,19 +103,6 @@ std::string iteration_name(const char* stem, int iteration, const char* extensio
   return buffer;
 }
 
-/// Where the cloth under the gripper went: the grasped nodes' centroid from grasp (`before`)
-/// to release (`after`), against the commanded drag (`dragged` m along the action's direction).
-PullOutcome grasp_outcome(const ClothState& before, const ClothState& after, const std::vector<int>& grasped,
-                          const Action& action, const std::optional<double>& dragged) {
-  PullOutcome outcome;
-  if (grasped.empty()) return outcome;
-  Eigen::Vector3d travel = Eigen::Vector3d::Zero();
-  for (int i : grasped) travel += after.mesh.positions[size_t(i)] - before.mesh.positions[size_t(i)];
-  outcome.grasp_travel = travel.head<2>() / double(grasped.size());
-  if (dragged) outcome.grasp_error_m = (outcome.grasp_travel - *dragged * action.direction).norm();
-  return outcome;
-}
-
 /// One episode's camera, simulator, perception and video; its stages, in the order of the
 /// perception–action cycle (paper §3.1).
 class EpisodeRun {
@@ -185,10 +172,16 @@ class EpisodeRun {
   /// tears the simulated cloth (SimulationError) ends the episode: the state before it is
   /// restored, so everything written stays valid, and the log says why.
   bool execute(const Action& action, EpisodeRecord& record, EpisodeResult& result) {
+    if (lookahead_ && !video_) {
+      // The look-ahead already executed this pull on its own copy of the state: that copy
+      // becomes the episode's simulator (its outcome is exactly the prediction).
+      adopt(lookahead_->take_chosen(), record, result);
+      return true;
+    }
     const ClothState before = sim_->state();
     const double time_before = sim_time();
-    // The look-ahead predicted this pull on a fresh simulator from `before`: execute it on
-    // one too, so the outcome is exactly the prediction (the simulated clock carries on).
+    // With a video the pull runs again, frames recorded, on a fresh simulator from `before`,
+    // as the look-ahead ran it: the same outcome (the simulated clock carries on).
     if (lookahead_) restart_simulator(before);
     try {
       auto t = Clock::now();
@@ -252,6 +245,18 @@ class EpisodeRun {
     return action;
   }
 
+  /// The look-ahead's executed pull as this iteration's.
+  void adopt(LookaheadExecution executed, EpisodeRecord& record, EpisodeResult& result) {
+    time_offset_ += sim_->time();
+    sim_ = std::move(executed.sim);
+    record.drag_distance_m = executed.dragged;
+    record.outcome = executed.outcome;
+    record.settled = executed.settled;
+    record.wall_s.execute = 0.0;  // spent in the decision (wall_s.plan)
+    record.wall_s.settle = 0.0;
+    ++result.actions;
+  }
+
   /// A fresh simulator from `state`, its clock continuing the episode's.
   void restart_simulator(const ClothState& state) {
     time_offset_ += sim_->time();
@@ -294,6 +299,17 @@ class EpisodeRun {
 };
 
 }  // namespace
+
+PullOutcome grasp_outcome(const ClothState& before, const ClothState& after, const std::vector<int>& grasped,
+                          const Action& action, const std::optional<double>& dragged) {
+  PullOutcome outcome;
+  if (grasped.empty()) return outcome;
+  Eigen::Vector3d travel = Eigen::Vector3d::Zero();
+  for (int i : grasped) travel += after.mesh.positions[size_t(i)] - before.mesh.positions[size_t(i)];
+  outcome.grasp_travel = travel.head<2>() / double(grasped.size());
+  if (dragged) outcome.grasp_error_m = (outcome.grasp_travel - *dragged * action.direction).norm();
+  return outcome;
+}
 
 EpisodeObservation observe(const ClothState& state, DepthCamera& depth_camera,
                            const PerceptionOptions& perception_options, std::uint64_t noise_seed, double& render_s) {

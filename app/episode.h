@@ -74,6 +74,11 @@ bool target_reached(const Scene& scene, const Flatness& flatness);
 std::optional<double> execute_pull(ClothSimulator& sim, const Scene& scene, const Action& action,
                                    const StepObserver& observer = {});
 
+/// Where the cloth under the gripper went: the grasped nodes' centroid from grasp (`before`)
+/// to release (`after`), against the commanded drag (`dragged` m along the action's direction).
+PullOutcome grasp_outcome(const ClothState& before, const ClothState& after, const std::vector<int>& grasped,
+                          const Action& action, const std::optional<double>& dragged);
+
 /// Runs the loop render → perceive → flatness → halt? → plan → execute → settle from `initial`
 /// and writes log.jsonl (rewritten atomically after every iteration), final.ply,
 /// summary.json, flatness.png and, if asked, video.mp4 into options.out_dir.

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <exception>
+#include <stdexcept>
 #include <numeric>
 #include <thread>
 
@@ -102,7 +103,7 @@ Lookahead::Lookahead(const Scene& scene, const PerceptionOptions& perception_opt
 Lookahead::~Lookahead() = default;
 
 LookaheadCandidate Lookahead::evaluate(const LookaheadCandidate& candidate, const ClothState& state, int slot,
-                                       std::uint64_t noise_seed) {
+                                       std::uint64_t noise_seed, LookaheadExecution& executed) {
   // Made here, in the thread that uses it: an OSMesa context per thread slot (a Renderer is
   // used by one thread at a time, docs/rendering.md).
   std::unique_ptr<DepthCamera>& camera = cameras_[size_t(slot)];
@@ -110,14 +111,18 @@ LookaheadCandidate Lookahead::evaluate(const LookaheadCandidate& candidate, cons
   LookaheadCandidate out = candidate;
   try {
     // The same calls, in the same order, as EpisodeRun::execute on a fresh simulator from the
-    // same state, so the prediction of the executed pull is exactly its outcome.
-    const std::unique_ptr<ClothSimulator> sim = make_simulator(scene_, state);
-    execute_pull(*sim, scene_, candidate.action);
-    settle(*sim, scene_.sim);
+    // same state, so the pull re-executed there (with a video) has exactly this outcome.
+    std::unique_ptr<ClothSimulator> sim = make_simulator(scene_, state);
+    const Action& a = candidate.action;
+    const std::vector<int> grasped = nodes_to_grasp(state, a.grasp_xy, scene_.gripper.radius, scene_.cloth.thickness);
+    executed.dragged = execute_pull(*sim, scene_, a);
+    executed.outcome = grasp_outcome(state, sim->state(), grasped, a, executed.dragged);
+    executed.settled = settle(*sim, scene_.sim).settled;
     double render_s = 0;
     const EpisodeObservation o = observe(sim->state(), *camera, options_, noise_seed, render_s);
     out.predicted = o.perception.flatness;
     out.coverage_mesh = o.coverage_mesh;
+    executed.sim = std::move(sim);
   } catch (const SimulationError& e) {
     out.error = e.what();
   }
@@ -127,6 +132,9 @@ LookaheadCandidate Lookahead::evaluate(const LookaheadCandidate& candidate, cons
 LookaheadDecision Lookahead::decide(const ClothState& state, const Perception& perception, int iteration) {
   LookaheadDecision d;
   d.candidates = lookahead_candidates(scene_, perception);
+  executed_.clear();
+  executed_.resize(d.candidates.size());
+  chosen_ = -1;
   d.threads = std::clamp(int(d.candidates.size()), 1, threads_);
   const double cpu_start = process_cpu_seconds();
   const std::uint64_t noise_seed = sensor_noise_seed(scene_.sim.seed, iteration + 1);
@@ -137,7 +145,7 @@ LookaheadDecision Lookahead::decide(const ClothState& state, const Perception& p
   const auto work = [&](int slot) {
     try {
       for (size_t k; (k = next.fetch_add(1)) < d.candidates.size();)
-        d.candidates[k] = evaluate(d.candidates[k], state, slot, noise_seed);
+        d.candidates[k] = evaluate(d.candidates[k], state, slot, noise_seed, executed_[k]);
     } catch (...) {
       failures[size_t(slot)] = std::current_exception();
       next = d.candidates.size();  // the others stop after their current candidate
@@ -150,8 +158,18 @@ LookaheadDecision Lookahead::decide(const ClothState& state, const Perception& p
   for (const std::exception_ptr& failure : failures)
     if (failure) std::rethrow_exception(failure);
   d.cpu_s = process_cpu_seconds() - cpu_start;
-  d.chosen = best_candidate(d.candidates);
+  d.chosen = chosen_ = best_candidate(d.candidates);
+  // Only the chosen copy can become the episode's simulator.
+  for (size_t k = 0; k < executed_.size(); ++k)
+    if (int(k) != chosen_) executed_[k].sim.reset();
   return d;
+}
+
+LookaheadExecution Lookahead::take_chosen() {
+  if (chosen_ < 0 || !executed_[size_t(chosen_)].sim) throw std::logic_error("look-ahead: no chosen pull to take");
+  LookaheadExecution chosen = std::move(executed_[size_t(chosen_)]);
+  chosen_ = -1;
+  return chosen;
 }
 
 }  // namespace clothloop::app

@@ -16,6 +16,7 @@
 #include "clothloop/core/scene.h"
 #include "clothloop/perception/perceive.h"
 #include "clothloop/sim/cloth_state.h"
+#include "clothloop/sim/simulator.h"
 
 namespace clothloop::app {
 
@@ -33,6 +34,15 @@ std::vector<LookaheadCandidate> lookahead_candidates(const Scene& scene, const P
 /// earlier candidate. −1 when no candidate has a prediction.
 int best_candidate(const std::vector<LookaheadCandidate>& candidates);
 
+/// A candidate pull as the look-ahead executed it: its simulator after the cloth settled, and
+/// what EpisodeRun::execute records of a pull.
+struct LookaheadExecution {
+  std::unique_ptr<ClothSimulator> sim;  ///< made from the decision's state; its time() counts from then
+  std::optional<double> dragged;        ///< drag distance executed (m); none for a force
+  PullOutcome outcome;                  ///< grasp travel and error (change: filled by the next record)
+  bool settled = false;
+};
+
 /// Runs look-ahead decisions for one episode. Holds one depth camera (OSMesa context) per
 /// thread, made on first use in the thread that uses it.
 class Lookahead {
@@ -45,19 +55,25 @@ class Lookahead {
 
   /// Tries every candidate of lookahead_candidates on a copy of `state`: execute_pull, settle,
   /// then observe with the noise seed of iteration `iteration + 1`, so the chosen candidate's
-  /// prediction is exactly what the episode's next record reads after executing it on a fresh
-  /// simulator from the same state. Candidates are shared out over the threads, each result
+  /// prediction is exactly what the episode's next record reads once it adopts that copy
+  /// (take_chosen) or re-executes the pull on a fresh simulator from the same state (video). Candidates are shared out over the threads, each result
   /// stored at its candidate's index: the decision does not depend on the thread count.
   LookaheadDecision decide(const ClothState& state, const Perception& perception, int iteration);
 
+  /// The last decision's chosen candidate as executed (once; the other copies are dropped at
+  /// the next decision). Throws std::logic_error when there is none.
+  LookaheadExecution take_chosen();
+
  private:
   LookaheadCandidate evaluate(const LookaheadCandidate& candidate, const ClothState& state, int slot,
-                              std::uint64_t noise_seed);
+                              std::uint64_t noise_seed, LookaheadExecution& executed);
 
   const Scene& scene_;
   PerceptionOptions options_;
   int threads_;
   std::vector<std::unique_ptr<DepthCamera>> cameras_;  ///< one per thread slot
+  std::vector<LookaheadExecution> executed_;           ///< the last decision's, by candidate
+  int chosen_ = -1;
 };
 
 }  // namespace clothloop::app

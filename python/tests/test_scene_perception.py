@@ -104,6 +104,8 @@ def test_perceive_and_plan_refuse_bad_input():
     perception = clothloop.perceive(depth, clothloop.Camera.kinect_v1())
     with pytest.raises(ValueError, match="clustering"):
         clothloop.plan(perception, method="clustering")  # plans on clustering wrinkles
+    with pytest.raises(ValueError, match="lookahead"):
+        clothloop.plan(perception, method="lookahead")  # needs the simulated state (issue 15)
     with pytest.raises(ValueError, match="pose"):
         clothloop.Camera(160, 120, 100, 100, pose=np.ones((4, 4)))
 

@@ -181,8 +181,9 @@ TEST(Lookahead, TiesGoToCoverageThenToTheEarlierCandidate) {
   EXPECT_EQ(app::best_candidate({}), -1);
 }
 
-// The episode executes the chosen pull on a fresh simulator from the same state, so the next
-// record reads exactly what the look-ahead predicted; the log says what it tried.
+// The episode adopts the chosen candidate's simulator (or, with a video, runs the pull again
+// on a fresh one from the same state), so the next record reads exactly what the look-ahead
+// predicted; the log says what it tried.
 TEST(Lookahead, EpisodeExecutesWhatItPredictedAndLogsItsCandidates) {
   const Observed& f = fold();
   Scene scene = f.scene;
@@ -191,7 +192,13 @@ TEST(Lookahead, EpisodeExecutesWhatItPredictedAndLogsItsCandidates) {
   options.method = PlannerMethod::lookahead;
   options.out_dir = testing::scratch_dir();
   options.quiet = true;
+  app::EpisodeOptions with_video = options;
+  with_video.out_dir /= "video";
+  with_video.video = true;
+  const app::EpisodeResult filmed = app::run_episode(scene, f.state, with_video);
   const app::EpisodeResult result = app::run_episode(scene, f.state, options);
+  ASSERT_EQ(filmed.log.size(), 2u);
+  EXPECT_TRUE(std::filesystem::exists(with_video.out_dir / "video.mp4"));
   ASSERT_EQ(result.log.size(), 2u);
   const app::EpisodeRecord& first = result.log[0];
   ASSERT_TRUE(first.lookahead && first.action);
@@ -204,6 +211,12 @@ TEST(Lookahead, EpisodeExecutesWhatItPredictedAndLogsItsCandidates) {
   EXPECT_EQ(result.log[1].flatness.coverage.raw, chosen.predicted->coverage.raw);
   EXPECT_EQ(result.log[1].coverage_mesh, chosen.coverage_mesh);
   EXPECT_GT(result.log[1].sim_time_s, 0.0);
+  EXPECT_EQ(filmed.log[1].flatness.global.raw, chosen.predicted->global.raw);  // re-executed: the same
+  EXPECT_EQ(filmed.log[1].flatness.coverage.raw, chosen.predicted->coverage.raw);
+  EXPECT_EQ(filmed.log[1].sim_time_s, result.log[1].sim_time_s);
+  ASSERT_TRUE(first.outcome && filmed.log[0].outcome);
+  EXPECT_EQ(first.outcome->grasp_travel, filmed.log[0].outcome->grasp_travel);
+  EXPECT_EQ(first.drag_distance_m, filmed.log[0].drag_distance_m);
 
   // log.jsonl holds the decision and reads back as written.
   const auto log = app::read_episode_log(options.out_dir / "log.jsonl");
