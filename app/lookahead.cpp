@@ -4,9 +4,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <exception>
-#include <stdexcept>
 #include <numeric>
+#include <stdexcept>
 #include <thread>
 
 #include "app/episode.h"
