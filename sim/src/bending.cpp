@@ -150,29 +150,52 @@ ImplicitBending::ImplicitBending(Eigen::SparseMatrix<double> Q, std::vector<doub
                                  double rayleigh_beta, double dt)
     : Q_(std::move(Q)), masses_(std::move(masses)), rigidity_(rigidity), beta_(rayleigh_beta), dt_(dt) {}
 
-/// A = M + s G Q on the free nodes, identity on the kinematic ones; the free–kinematic block
-/// goes to the right-hand side through coupling_.
-void ImplicitBending::factorise(const std::vector<double>& inverse_mass) {
-  const int n = int(masses_.size());
-  kinematic_.resize(size_t(n));
-  for (int i = 0; i < n; ++i) kinematic_[size_t(i)] = inverse_mass[size_t(i)] == 0;
-  const double s = (dt_ * dt_ + dt_ * beta_) * rigidity_;
-  Triplets a, coupling;
-  for (int i = 0; i < n; ++i) a.emplace_back(i, i, kinematic_[size_t(i)] ? 1.0 : masses_[size_t(i)]);
-  for (int col = 0; col < Q_.outerSize(); ++col)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(Q_, col); it; ++it) {
-      const bool row_free = !kinematic_[size_t(it.row())], col_free = !kinematic_[size_t(col)];
-      if (row_free && col_free) a.emplace_back(int(it.row()), col, s * it.value());
-      else if (row_free) coupling.emplace_back(int(it.row()), col, s * it.value());
+/// A = M + weight G Q on the free nodes, identity on the kinematic ones; the free–kinematic
+/// block goes to the right-hand side through `coupling`.
+bool ImplicitBending::System::factorise(const Eigen::SparseMatrix<double>& Q, const std::vector<double>& masses,
+                                        const std::vector<char>& kinematic, double weight) {
+  const int n = int(masses.size());
+  Triplets a, c;
+  for (int i = 0; i < n; ++i) a.emplace_back(i, i, kinematic[size_t(i)] ? 1.0 : masses[size_t(i)]);
+  for (int col = 0; col < Q.outerSize(); ++col)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(Q, col); it; ++it) {
+      const bool row_free = !kinematic[size_t(it.row())], col_free = !kinematic[size_t(col)];
+      if (row_free && col_free) a.emplace_back(int(it.row()), col, weight * it.value());
+      else if (row_free) c.emplace_back(int(it.row()), col, weight * it.value());
     }
   Eigen::SparseMatrix<double> A(n, n);
   A.setFromTriplets(a.begin(), a.end());
-  coupling_.resize(n, n);
-  coupling_.setFromTriplets(coupling.begin(), coupling.end());
-  solver_.compute(A);
-  factorised_ = solver_.info() == Eigen::Success;
+  coupling.resize(n, n);
+  coupling.setFromTriplets(c.begin(), c.end());
+  solver.compute(A);
+  return solver.info() == Eigen::Success;
 }
 
+void ImplicitBending::factorise(const std::vector<double>& inverse_mass) {
+  const size_t n = masses_.size();
+  kinematic_.resize(n);
+  for (size_t i = 0; i < n; ++i) kinematic_[i] = inverse_mass[i] == 0;
+  factorised_ = elastic_.factorise(Q_, masses_, kinematic_, dt_ * dt_ * rigidity_) &&
+                (beta_ <= 0 || damping_.factorise(Q_, masses_, kinematic_, dt_ * beta_ * rigidity_));
+}
+
+/// Solves one coordinate: A v' = rhs − coupling · (kinematic velocities), into v (free nodes).
+void ImplicitBending::solve(System& system, int d, std::vector<Vector3d>& v) {
+  const size_t n = masses_.size();
+  for (size_t i = 0; i < n; ++i) {
+    kinematic_v_[Eigen::Index(i)] = kinematic_[i] ? v[i][d] : 0.0;
+    if (kinematic_[i]) rhs_[Eigen::Index(i)] = v[i][d];
+  }
+  rhs_ -= system.coupling * kinematic_v_;
+  solution_ = system.solver.solve(rhs_);
+  for (size_t i = 0; i < n; ++i)
+    if (!kinematic_[i]) v[i][d] = solution_[Eigen::Index(i)];
+}
+
+// Two backward-Euler solves (bending.h): the Rayleigh damping on the velocity the step starts
+// with, (M + dt β G Q) v₁ = M v, then the elastic force, (M + dt² G Q) v' = M v₁ − dt G Q x.
+// A rest state has v = 0, so the damping leaves it alone and only dt² caps the stiffness the
+// links and contacts see.
 void ImplicitBending::apply(const std::vector<Vector3d>& x, std::vector<Vector3d>& v,
                             const std::vector<double>& inverse_mass) {
   if (!active()) return;
@@ -182,17 +205,16 @@ void ImplicitBending::apply(const std::vector<Vector3d>& x, std::vector<Vector3d
   if (!same) factorise(inverse_mass);
   if (!factorised_) return;  // Q is semi-definite and M positive: only a NaN mass gets here
   multiply(Q_, x, qx_);
-  Eigen::VectorXd kinematic_v(n);
+  rhs_.resize(Eigen::Index(n));
+  kinematic_v_.resize(Eigen::Index(n));
   for (int d = 0; d < 3; ++d) {
-    rhs_.resize(Eigen::Index(n));
-    for (size_t i = 0; i < n; ++i) {
-      kinematic_v[Eigen::Index(i)] = kinematic_[i] ? v[i][d] : 0.0;
-      rhs_[Eigen::Index(i)] = kinematic_[i] ? v[i][d] : masses_[i] * v[i][d] - dt_ * rigidity_ * qx_[i][d];
+    if (beta_ > 0) {
+      for (size_t i = 0; i < n; ++i) rhs_[Eigen::Index(i)] = masses_[i] * v[i][d];
+      solve(damping_, d, v);
     }
-    rhs_ -= coupling_ * kinematic_v;
-    solution_ = solver_.solve(rhs_);
     for (size_t i = 0; i < n; ++i)
-      if (!kinematic_[i]) v[i][d] = solution_[Eigen::Index(i)];
+      rhs_[Eigen::Index(i)] = masses_[i] * v[i][d] - dt_ * rigidity_ * qx_[i][d];
+    solve(elastic_, d, v);
   }
 }
 

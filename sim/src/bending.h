@@ -49,10 +49,21 @@ void multiply(const Eigen::SparseMatrix<double>& Q, const std::vector<Eigen::Vec
               std::vector<Eigen::Vector3d>& y);
 
 /// Backward Euler for bending and its Rayleigh damping alone, for a solver that integrates the
-/// rest of the cloth itself (the Bullet backend):
-///   (M + (dt² + dt β) G Q) v' = M v − dt G Q x,
+/// rest of the cloth itself (the Bullet backend), in two solves per step:
+///   (M + dt β G Q) v₁ = M v                 (the damping, on the velocity the step starts with)
+///   (M + dt² G Q) v' = M v₁ − dt G Q x      (the elastic force)
 /// kinematic nodes (inverse mass 0: held by the gripper or pinned) keep their given velocity.
-/// The matrix is factorised once per set of kinematic nodes (sparse LDLᵀ).
+/// Each matrix is factorised once per set of kinematic nodes (sparse LDLᵀ).
+///
+/// Why two solves and not one (M + (dt² + dt β) G Q) v' = M v − dt G Q x: the links and the
+/// contact layer act after this solve, as position corrections, so a rest state is where their
+/// forces F_c balance what this solve makes of the bending force, M (M + s G Q)⁻¹ G Q x, not
+/// G Q x. A bending mode of eigenvalue λ = G q / m is therefore capped at the stiffness m / s:
+/// the mesh's sharpest modes (λ ∝ h⁻⁴) go soft, and a cloth hanging over a table's rim, where
+/// the contact force is concentrated, kinks there, more so on finer meshes and larger steps
+/// (docs/simulation.md "Drape": the flap of a strip over a rim reached 15.9 mm at 80 nodes,
+/// 23.1 mm at dt/4). The damping acts on the start velocity, which is zero at rest, so only
+/// s = dt² is left in the cap, not dt² + dt β (6 × larger for β = 0.02 s at dt = 1/240 s).
 class ImplicitBending {
  public:
   ImplicitBending(Eigen::SparseMatrix<double> Q, std::vector<double> masses, double rigidity,
@@ -64,17 +75,24 @@ class ImplicitBending {
              const std::vector<double>& inverse_mass);
 
  private:
+  /// One backward-Euler matrix M + weight·G·Q for the current kinematic set.
+  struct System {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
+    Eigen::SparseMatrix<double> coupling;  // weight·G·Q, free rows, kinematic columns
+    bool factorise(const Eigen::SparseMatrix<double>& Q, const std::vector<double>& masses,
+                   const std::vector<char>& kinematic, double weight);
+  };
   void factorise(const std::vector<double>& inverse_mass);
+  void solve(System& system, int coordinate, std::vector<Eigen::Vector3d>& v);
 
   Eigen::SparseMatrix<double> Q_;
   std::vector<double> masses_;
   double rigidity_, beta_, dt_;
-  std::vector<char> kinematic_;  // the set the factorisation belongs to
+  std::vector<char> kinematic_;  // the set the factorisations belong to
   bool factorised_ = false;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver_;
-  Eigen::SparseMatrix<double> coupling_;  // (dt² + dt β) G Q, for the kinematic columns
+  System elastic_, damping_;     // weights dt² and dt β
   std::vector<Eigen::Vector3d> qx_;
-  Eigen::VectorXd rhs_, solution_;
+  Eigen::VectorXd rhs_, solution_, kinematic_v_;
 };
 
 }  // namespace clothloop::sim_detail
