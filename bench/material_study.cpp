@@ -4,7 +4,7 @@
 //                                                         drape coefficient over a 0.18 m table
 //     keys (diagnostics of issue 11): S (cloth shear stiffness, N/m), Y, G (N·m), beta (s), bullet_shear
 //     (shear link kLST), bend (distance-2 kLST), iters, dt, cg_tol, settle_max, settle_speed, self_collision,
-//     table_mu, thickness, shear_limit, structural_limit
+//     table_mu, thickness, shear_limit, structural_limit, clamp (0: the cloth lies free on the table)
 //   material_study strip PRESET NODES BACKEND [OUT.ply] [KEY=VALUE...]  a 2-D drape: a strip over a long table
 //   material_study curtain NODES                          a tilted sheet dropped at dt 1/240, 1/480, 1/960
 #include <Eigen/Core>
@@ -53,6 +53,7 @@ bool override_key(Scene& scene, DrapeSetup& setup, const std::string& kv) {
   else if (key == "thickness") scene.cloth.thickness = v;
   else if (key == "shear_limit") scene.massspring.shear_limit = v;
   else if (key == "structural_limit") scene.massspring.structural_limit = v;
+  else if (key == "clamp") setup.clamp = v != 0;
   else return false;
   return true;
 }

@@ -5,11 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <string>
 
 #include "clothloop/core/fabric.h"
 #include "clothloop/core/scene.h"
 #include "clothloop/sim/drape.h"
+#include "clothloop/sim/simulator.h"
 #include "clothloop/sim/state_report.h"
 
 namespace clothloop {
@@ -27,9 +29,10 @@ TEST(ProjectedArea, FlatClothCoversItsOwnAreaAndAFoldedOneHalf) {
 }
 
 /// The preset's fabric at its typical weight, draped over the 0.18 m table at `nodes`² nodes.
-DrapeResult drape(const std::string& preset_name, int nodes = 30) {
+DrapeResult drape(const std::string& preset_name, int nodes = 30, SimBackend backend = SimBackend::bullet) {
   const FabricPreset* preset = find_fabric_preset(preset_name);
   Scene scene = default_scene();
+  scene.sim.backend = backend;
   scene.cloth.material = preset_name;
   scene.cloth.fabric = preset->material;
   scene.cloth.mass = preset->areal_density * scene.cloth.size[0] * scene.cloth.size[1];
@@ -39,8 +42,9 @@ DrapeResult drape(const std::string& preset_name, int nodes = 30) {
 }
 
 TEST(Drape, DenimDrapesLessThanCottonAndTheCornersHoldTheirLinks) {
-  // 30 × 30 nodes on Bullet. Each corner flap hangs from the few links at the table's corner;
-  // the rim contact lets them wrap it (before: 10.5 % strain there for cotton, now 5 %).
+  // 30 × 30 nodes on Bullet, clamped over the table (drape.h). Each corner flap hangs from the
+  // few links at the table's corner; the rim contact lets them wrap it (before: 10.5 % strain
+  // there for cotton, then 5 %; clamped, 2 %).
   const DrapeResult cotton = drape("cotton"), denim = drape("denim");
   EXPECT_TRUE(cotton.settled);
   EXPECT_TRUE(denim.settled);
@@ -53,10 +57,58 @@ TEST(Drape, DenimDrapesLessThanCottonAndTheCornersHoldTheirLinks) {
 
 TEST(Drape, TheStretchSolveHoldsTheCornerLinksAtFortyNodes) {
   // At 40 × 40 the corner flap hangs from a chain too long for Gauss–Seidel link rounds: 15–17 %
-  // strain was left at the table's corners; the fast projection (contact_layer.h) leaves 8–9 %.
+  // strain was left at the table's corners; the fast projection (contact_layer.h) left 8–9 %
+  // with the cloth free on the table, 3 % clamped.
   const DrapeResult cotton = drape("cotton", 40);
   EXPECT_TRUE(cotton.settled);
   EXPECT_LT(cotton.max_strain, 0.12);
+}
+
+TEST(Drape, CottonOnBulletAgreesWithinTenPercentAtFortyAndSixtyNodes) {
+  // Issue 11. Before, with the cloth free on the table and the bending's damping in its elastic
+  // solve (bending.h), the flaps kinked over the rim more on the finer mesh: DC 0.467 / 0.41.
+  // Now 0.62 / 0.59.
+  const DrapeResult coarse = drape("cotton", 40), fine = drape("cotton", 60);
+  EXPECT_TRUE(coarse.settled);
+  EXPECT_TRUE(fine.settled);
+  EXPECT_NEAR(coarse.coefficient, fine.coefficient, 0.1 * fine.coefficient);
+}
+
+TEST(Drape, CottonDrapesAlikeOnBothBackendsAtFortyNodes) {
+  // Issue 11: the same material on both solvers. At 40² Bullet 0.62, mass-spring 0.64 (with the
+  // bending's damping in its elastic solve Bullet read 0.545, 15 % below).
+  const DrapeResult bullet = drape("cotton", 40), massspring = drape("cotton", 40, SimBackend::massspring);
+  EXPECT_TRUE(massspring.settled);
+  EXPECT_NEAR(bullet.coefficient, massspring.coefficient, 0.1 * massspring.coefficient);
+}
+
+/// How far the two flaps of a 0.3 m cotton strip laid across a 0.18 m wide table reach beyond
+/// its rims (m, mean of both): a drape without corners, each flap a heavy elastica hanging over
+/// the rim. `nodes` along the strip, square cells across its 24 mm.
+double strip_reach(int nodes, double dt) {
+  const FabricPreset* preset = find_fabric_preset("cotton");
+  Scene scene = default_scene();
+  scene.cloth.fabric = preset->material;
+  const double length = 0.3, spacing = length / (nodes - 1);
+  const int across = int(std::lround(0.024 / spacing)) + 1;
+  scene.cloth.size = {length, spacing * (across - 1)};
+  scene.cloth.resolution = {nodes, across};
+  scene.cloth.mass = preset->areal_density * scene.cloth.size[0] * scene.cloth.size[1];
+  scene.table.size = {0.18, 0.5};
+  scene.sim.timestep = dt;
+  scene.sim.settle_max_time = 5.0;
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.001));
+  EXPECT_TRUE(settle(*sim, scene.sim).settled);
+  const ClothState s = sim->state();
+  return (-s.mesh.positions[0].x() + s.mesh.positions[size_t(nodes - 1)].x()) / 2 - 0.09;
+}
+
+TEST(Drape, AFlapOverTheRimDoesNotDependOnTheTimestepOnAFineMesh) {
+  // 80 nodes (3.8 mm cells, c = 25 mm). Before the split (bending.h) the flap hung 15.6 mm out
+  // at dt 1/240 s against 23.1 mm at 1/960 (a kink at the rim); now 21.3 against 23.1 mm.
+  const double coarse_dt = strip_reach(80, 1.0 / 240), fine_dt = strip_reach(80, 1.0 / 960);
+  EXPECT_GT(fine_dt, 0.015);
+  EXPECT_NEAR(coarse_dt, fine_dt, 0.15 * fine_dt);
 }
 
 }  // namespace

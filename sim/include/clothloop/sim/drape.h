@@ -9,11 +9,16 @@ namespace clothloop {
 
 /// A square cloth of the scene's fabric and areal density (cloth.mass over cloth.size),
 /// centred flat 1 mm above a square table, settled with the scene's contact settings.
+/// As in the tester (BS 5058, ISO 9073-9), the part over the table is clamped (its nodes held
+/// where they start), so the flaps hang from the table's edge: unclamped, a stiff fabric's
+/// flaps lift the cloth off the top until it rests on the frictionless rim, and it slides off
+/// (denim at 30², once the bending held at the rim; docs/simulation.md "Drape").
 struct DrapeSetup {
   int nodes = 30;                ///< nodes along each side
   double cloth_side = 0.3;       ///< m
   double table_side = 0.18;      ///< m
   double settle_max_time = 5.0;  ///< s
+  bool clamp = true;             ///< hold the nodes over the table
 };
 
 struct DrapeResult {
