@@ -1,7 +1,7 @@
 """clothloop: simulated robotic cloth flattening (docs/python.md).
 
 Scene, FlattenEnv, ClothState, Camera, Perception, perceive, plan and load_depth come from the
-compiled core (_clothloop); VectorEnv runs several FlattenEnvs in worker processes.
+compiled core (_clothloop); VectorEnv runs several FlattenEnvs in parallel (worker threads or processes).
 """
 from ._clothloop import (Camera, ClothState, FlattenEnv, InputError, Perception, Scene, SimulationError,
                          load_depth, perceive, plan)

@@ -228,9 +228,10 @@ def test_resets_do_not_leak(env):
     assert resident_mb() - before < 5.0
 
 
-def test_vector_env_equals_sequential_envs(small_scene):
+@pytest.mark.parametrize("mode", ["threads", "processes"])
+def test_vector_env_equals_sequential_envs(small_scene, mode):
     actions = [np.array([0.05, 0.0, 1.0, 0.0, 0.04]), np.array([-0.05, 0.02, 0.0, -1.0, 0.03])]
-    vector = clothloop.VectorEnv(2, small_scene, max_steps=3)
+    vector = clothloop.VectorEnv(2, small_scene, mode=mode, max_steps=3)
     try:
         obs, infos = vector.reset(seed=21)
         assert obs["depth"].shape == (2, 120, 160) and len(infos) == 2
@@ -251,11 +252,56 @@ def test_vector_env_equals_sequential_envs(small_scene):
         clothloop.VectorEnv(1, small_scene).reset(seed=[1, 2])
 
 
-def test_vector_env_autoreset_starts_the_next_episode_as_a_sequential_reset_would(small_scene):
+@pytest.mark.parametrize("mode", ["threads", "processes"])
+def test_vector_env_send_and_recv_return_each_environments_own_steps(small_scene, mode):
+    actions = [np.array([0.05, 0.0, 1.0, 0.0, 0.04]), np.array([-0.05, 0.02, 0.0, -1.0, 0.03])]
+    vector = clothloop.VectorEnv(2, small_scene, mode=mode, max_steps=3)
+    try:
+        vector.reset(seed=31)
+        vector.send(actions)
+        first = {}
+        for _ in range(2):  # in the order they finish
+            ids, obs, rewards, _, _, infos = vector.recv()
+            first[int(ids[0])] = (obs["depth"][0], rewards[0], infos[0]["steps"])
+        vector.send([actions[0]], env_ids=[1])  # environment 1 alone takes a second step
+        with pytest.raises(ValueError, match="sent and not received"):
+            vector.send([actions[0]], env_ids=[1])
+        with pytest.raises(RuntimeError, match="not received"):
+            vector.step(actions)
+        ids, obs, *_ = vector.recv(batch_size=1)
+        second = obs["depth"][0]
+        with pytest.raises(ValueError, match="in flight"):
+            vector.recv()
+    finally:
+        vector.close()
+    assert ids.tolist() == [1] and sorted(first) == [0, 1]
+    for i in range(2):
+        env = clothloop.FlattenEnv(small_scene, max_steps=3)
+        env.reset(seed=31 + i)
+        single_obs, single_reward, *_ = env.step(actions[i])
+        assert np.array_equal(first[i][0], single_obs["depth"]) and first[i][1] == single_reward
+        assert first[i][2] == 1
+    second_single, *_ = env.step(actions[0])  # environment 1's second step, sequentially
+    assert np.array_equal(second, second_single["depth"])
+
+
+def test_vector_env_rejects_a_bad_mode_and_raises_a_workers_bad_arguments(small_scene):
+    with pytest.raises(ValueError, match="mode"):
+        clothloop.VectorEnv(2, small_scene, mode="fibres")
+    vector = clothloop.VectorEnv(2, small_scene, backend="abacus")  # made, and refused, in the workers
+    try:
+        with pytest.raises(clothloop.InputError, match="backend"):
+            vector.reset(seed=1)
+    finally:
+        vector.close()
+
+
+@pytest.mark.parametrize("mode", ["threads", "processes"])
+def test_vector_env_autoreset_starts_the_next_episode_as_a_sequential_reset_would(small_scene, mode):
     # max_steps=1: every step ends an episode (truncated, if not terminated), so each
     # environment resets itself.
     actions = [np.array([0.0, 0.0, 1.0, 0.0, 0.04]), np.array([0.02, 0.0, 0.0, 1.0, 0.03])]
-    vector = clothloop.VectorEnv(2, small_scene, autoreset=True, max_steps=1)
+    vector = clothloop.VectorEnv(2, small_scene, mode=mode, autoreset=True, max_steps=1)
     try:
         vector.reset(seed=5, options={"drops": 1})
         obs, _, terminated, truncated, infos = vector.step(actions)
