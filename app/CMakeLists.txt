@@ -32,6 +32,7 @@ add_library(clothloop_app STATIC
   render_command.cpp
   report.cpp
   scene_perception.cpp
+  method_variants.cpp
   shards.cpp
   sim_commands.cpp
   slurm.cpp

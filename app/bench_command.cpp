@@ -12,6 +12,7 @@
 #include "app/calibration_io.h"
 #include "app/commands.h"
 #include "app/common_options.h"
+#include "app/method_variants.h"
 #include "app/plots.h"
 #include "app/process_pool.h"
 #include "app/shards.h"
@@ -41,8 +42,10 @@ std::vector<std::string> split(const std::string& text, char separator) {
 
 /// The `clothloop flatten` process of one episode (run_process_pool: one process each).
 ProcessJob episode_job(const BenchEpisode& e, const fs::path& scene, const BenchRun& run) {
+  const MethodVariant variant = parse_method_variant(e.method, "--methods");
   std::vector<std::string> args{"--quiet", "flatten", "--scene", scene.string(), "--state", e.state.string(),
-                                "--method", e.method, "--out", e.out.string()};
+                                "--method", std::string(name_of(variant.method)), "--out", e.out.string()};
+  for (const std::string& set : variant.planner_sets) args.insert(args.end(), {"--set", set});
   if (!run.calibration.empty()) args.insert(args.end(), {"--calibration", run.calibration.string()});
   if (!run.backend.empty()) args.insert(args.end(), {"--backend", run.backend});
   if (run.record) args.push_back("--record");
@@ -75,7 +78,9 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--calibration-drops", *calibration_drops,
                   "Grasp-and-drops when the suite has no scene.calibration.json")->capture_default_str()->check(CLI::Range(1, 100));
   cmd->add_option("--suite", *suite, "Folder with scene.yaml, its calibration and the exp*.ply states")->capture_default_str();
-  cmd->add_option("--methods", *methods, "Comma-separated methods")->capture_default_str();
+  cmd->add_option("--methods", *methods,
+                  "Comma-separated methods; METHOD:KEY=VALUE[:KEY=VALUE] changes planner settings (a variant)")
+      ->capture_default_str();
   cmd->add_option("--jobs", *jobs, "Episodes in parallel (default: one per core)")->check(CLI::Range(1, 64));
   cmd->add_option("--out", *out, "Output folder (required unless --report)");
   // Sharding and Slurm (docs/benchmark.md "Sharding and Slurm").
@@ -113,7 +118,8 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
     }
     const auto method_list = split(*methods, ',');
     if (method_list.empty()) throw InputError("--methods: no method given");
-    for (const auto& m : method_list) parse_choice<PlannerMethod>(m, "--methods");
+    for (const auto& m : method_list)  // a variant's settings meet the scene's checks before any episode runs
+      load_scene_option(scene.string(), *backend, parse_method_variant(m, "--methods").planner_sets);
 
     BenchRun run = describe_bench_run(suite_dir, calibration, method_list, *backend);
     run.record = *record;

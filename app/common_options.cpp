@@ -11,6 +11,7 @@
 #include <filesystem>
 
 #include "clothloop/core/errors.h"
+#include "clothloop/core/files.h"
 #include "clothloop/sim/constraints.h"
 
 
@@ -44,8 +45,26 @@ void add_record_option(CLI::App* cmd, bool& record) {
                 "(HDF5; docs/flattening.md \"Recorded episodes\")");
 }
 
-Scene load_scene_option(const std::string& scene_path, const std::string& backend) {
-  Scene scene = scene_or_default(scene_path);
+void add_planner_set_option(CLI::App* cmd, std::vector<std::string>& assignments) {
+  cmd->add_option("--set", assignments,
+                  "planner.KEY=VALUE: change a planner setting for this run (repeatable; docs/scenes.md)")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
+Scene load_scene_option(const std::string& scene_path, const std::string& backend,
+                        const std::vector<std::string>& planner_sets) {
+  std::vector<SceneOverride> overrides;
+  for (const std::string& assignment : planner_sets) {
+    overrides.push_back(parse_scene_override(assignment, "--set"));
+    if (overrides.back().section != "planner")
+      throw InputError("--set: '" + assignment + "': only planner.* keys can be set (a state and its calibration "
+                       "belong to the scene's cloth, table, camera and simulator)");
+  }
+  Scene scene = overrides.empty() ? scene_or_default(scene_path)
+                : scene_path.empty()
+                    ? parse_scene_with_overrides(default_scene_yaml(), "<default scene>", overrides)
+                    : parse_scene_with_overrides(read_file(scene_path), scene_path, overrides);
   if (!backend.empty()) scene.sim.backend = parse_choice<SimBackend>(backend, "--backend");
   return scene;
 }

@@ -24,8 +24,13 @@ struct StateOptions {
 void add_scene_option(CLI::App* cmd, std::string& scene_path);
 /// `--backend bullet|massspring`: overrides the scene's sim.backend (empty: keep it).
 void add_backend_option(CLI::App* cmd, std::string& backend);
-/// The scene at `scene_path` (or the embedded default) with the --backend override applied.
-Scene load_scene_option(const std::string& scene_path, const std::string& backend);
+/// `--set planner.KEY=VALUE` (repeatable): planner settings changed for this run. Only the
+/// planner's: states and calibrations belong to a scene's cloth, table, camera and simulator.
+void add_planner_set_option(CLI::App* cmd, std::vector<std::string>& assignments);
+/// The scene at `scene_path` (or the embedded default) with the --backend override and the
+/// `--set` assignments applied (InputError naming the key for a bad one).
+Scene load_scene_option(const std::string& scene_path, const std::string& backend,
+                        const std::vector<std::string>& planner_sets = {});
 void add_state_options(CLI::App* cmd, StateOptions& options, bool required);
 /// `--record`: the episode also writes episode.h5 (app/episode_recorder.h).
 void add_record_option(CLI::App* cmd, bool& record);

@@ -392,6 +392,7 @@ nlohmann::json episode_summary(const Scene& scene, const EpisodeOptions& options
                             {"halt_reason", result.halt_reason},
                             {"sim_time_s", result.sim_time_s},
                             {"wall_s", result.wall_s}};
+  if (!options.planner_sets.empty()) summary["planner_sets"] = options.planner_sets;
   if (!result.log.empty()) {
     summary["start"] = flatness_json(result.log.front().flatness);
     summary["end"] = flatness_json(result.log.back().flatness);

@@ -26,6 +26,9 @@ struct EpisodeOptions {
   bool record = false;                 ///< write episode.h5 (app/episode_recorder.h)
   Calibration calibration;             ///< normalisation ranges (empty: raw values only)
   bool quiet = false;                  ///< no per-iteration progress lines
+  /// The `--set planner.KEY=VALUE` the scene was changed by (already applied to the scene;
+  /// recorded in summary.json and report.md so an episode folder says what ran).
+  std::vector<std::string> planner_sets;
 };
 
 /// What an episode did, for summaries, reports and the benchmark.

@@ -42,6 +42,7 @@ ClothState crumpled_cloth(const Scene& scene) {
 /// `flatten`: one episode from a state file (or the scene's crumpled cloth).
 struct FlattenOptions {
   std::string scene_path, method, out, calibration, backend;
+  std::vector<std::string> planner_sets;  ///< --set planner.KEY=VALUE
   StateOptions state;
   bool video = false, images = false, record = false;
 };
@@ -50,10 +51,11 @@ void flatten(const FlattenOptions& o, const GlobalOptions& global) {
   refuse_overwriting_inputs({o.scene_path, o.state.path, o.state.constraints, o.calibration,
                              o.scene_path.empty() ? "" : calibration_beside(o.scene_path)},
                             {}, {o.out});
-  const Scene scene = load_scene_option(o.scene_path, o.backend);
+  const Scene scene = load_scene_option(o.scene_path, o.backend, o.planner_sets);
   EpisodeOptions options;
   options.method = o.method.empty() ? scene.planner.method : parse_choice<PlannerMethod>(o.method, "--method");
   options.out_dir = o.out;
+  options.planner_sets = o.planner_sets;
   options.video = o.video;
   options.iteration_images = o.images;
   options.record = o.record;
@@ -73,6 +75,7 @@ void add_flatten_command(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<FlattenOptions>();
   add_scene_option(cmd, o->scene_path);
   add_backend_option(cmd, o->backend);
+  add_planner_set_option(cmd, o->planner_sets);
   add_state_options(cmd, o->state, false);
   cmd->add_option("--method", o->method, choice_names<PlannerMethod>() + " (default: planner.method)")
       ->check(choice_of<PlannerMethod>());
@@ -89,10 +92,10 @@ void add_flatten_command(CLI::App& app, const GlobalOptions& global) {
 
 /// `run`: the main job, crumple then flatten (geometry-based perception unless `--method`),
 /// video included.
-void run(const std::string& scene_path, const std::string& backend, const std::string& method,
-         const std::filesystem::path& dir, bool record, const GlobalOptions& global) {
+void run(const std::string& scene_path, const std::string& backend, const std::vector<std::string>& planner_sets,
+         const std::string& method, const std::filesystem::path& dir, bool record, const GlobalOptions& global) {
   refuse_overwriting_inputs({scene_path, scene_path.empty() ? "" : calibration_beside(scene_path)}, {}, {dir});
-  const Scene scene = load_scene_option(scene_path, backend);
+  const Scene scene = load_scene_option(scene_path, backend, planner_sets);
   const auto start = std::chrono::steady_clock::now();
   const ClothState crumpled = crumpled_cloth(scene);
   save_state(dir / "crumpled.ply", crumpled);
@@ -101,6 +104,7 @@ void run(const std::string& scene_path, const std::string& backend, const std::s
   EpisodeOptions options;
   options.method = method.empty() ? PlannerMethod::geometry : parse_choice<PlannerMethod>(method, "--method");
   options.out_dir = dir;
+  options.planner_sets = planner_sets;
   options.video = true;
   options.record = record;
   options.calibration = calibration_for(scene_path, "");
@@ -120,15 +124,17 @@ void add_run_command(CLI::App& app, const GlobalOptions& global) {
   auto backend = std::make_shared<std::string>();
   auto record = std::make_shared<bool>(false);
   auto method = std::make_shared<std::string>();
+  auto planner_sets = std::make_shared<std::vector<std::string>>();
   add_scene_option(cmd, *scene_path);
   add_backend_option(cmd, *backend);
+  add_planner_set_option(cmd, *planner_sets);
   cmd->add_option("--out", *out, "Output folder")->capture_default_str();
   cmd->add_option("--method", *method, choice_names<PlannerMethod>() + " (default: geometry)")
       ->check(choice_of<PlannerMethod>());
   add_record_option(cmd, *record);
   cmd->callback([=, &global] {
     configure_logging(global);
-    run(*scene_path, *backend, *method, *out, *record, global);
+    run(*scene_path, *backend, *planner_sets, *method, *out, *record, global);
   });
 }
 

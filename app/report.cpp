@@ -25,6 +25,7 @@ void write_episode_report(const std::filesystem::path& path, const Scene& scene,
   std::string md = "# Flattening episode\n\n";
   md += fmt::format("- scene: `{}`\n- perception / planner: **{}**, pulls executed as `{}`\n", scene.source,
                     name_of(options.method), name_of(scene.planner.mode));
+  for (const std::string& set : options.planner_sets) md += fmt::format("- set: `{}`\n", set);
   md += fmt::format("- actions: {} (halted: {})\n- simulated time: {:.1f} s; wall time: {:.1f} s\n\n", result.actions,
                     result.halt_reason, result.sim_time_s, result.wall_s);
   if (!result.log.empty()) {

@@ -11,6 +11,7 @@
 #include "app/bench_statistics.h"
 #include "app/benchmark_tables.h"
 #include "app/common_options.h"
+#include "app/method_variants.h"
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
 
@@ -92,9 +93,7 @@ BenchRun read_bench_run(const fs::path& out_dir) {
   if (run.methods.empty()) throw InputError(path.string() + ": field 'methods' is empty");
   if (run.experiments.empty()) throw InputError(path.string() + ": field 'experiments' is empty");
   // Names become paths: only the shapes this program writes (no "..", no slashes).
-  for (const auto& m : run.methods)
-    if (!choice_named<PlannerMethod>(m))
-      throw InputError(path.string() + ": field 'methods': unknown method '" + m + "'");
+  for (const auto& m : run.methods) parse_method_variant(m, path.string() + ": field 'methods'");
   if (!run.backend.empty() && !choice_named<SimBackend>(run.backend))
     throw InputError(path.string() + ": field 'backend': unknown backend '" + run.backend + "'");
   for (const auto& x : run.experiments)

@@ -17,6 +17,7 @@ add_library(clothloop_core
   src/fabric.cpp
   src/files.cpp
   src/scene.cpp
+  src/scene_overrides.cpp
   src/strict_yaml.cpp
   src/table.cpp
   ${generated}/default_scene_yaml.h)

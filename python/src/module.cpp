@@ -60,34 +60,27 @@ YAML::Node yaml_of(const py::handle& value, const std::string& where) {
 /// its YAML text and parsed again by parse_scene: bad keys and values raise the scene file's
 /// messages ("<source> with overrides:LINE: section: 'key' …").
 PyScene with_overrides(const PyScene& base, const py::dict& overrides) {
-  YAML::Node root = YAML::Load(base.yaml);  // already parsed strictly once
-  if (!root.IsMap()) root = YAML::Node(YAML::NodeType::Map);
+  std::vector<SceneOverride> changes;
   bool cloth_size = false;
-  auto set = [&](const std::string& section, const std::string& key, const py::handle& value) {
+  auto add = [&](const std::string& section, const std::string& key, const py::handle& value) {
     if (section == "cloth" && key == "size") cloth_size = true;
-    YAML::Node s = root[section];
-    if (!s.IsMap()) root[section] = YAML::Node(YAML::NodeType::Map);
-    root[section][key] = yaml_of(value, section + "." + key);
+    YAML::Emitter text;
+    text << YAML::Flow << yaml_of(value, key.empty() ? section : section + "." + key);
+    changes.push_back({section, key, text.c_str()});
   };
   for (const auto& [k, value] : overrides) {
     const std::string name = py::str(k);
     const auto dot = name.find('.');
     if (dot != std::string::npos) {
-      set(name.substr(0, dot), name.substr(dot + 1), value);
+      add(name.substr(0, dot), name.substr(dot + 1), value);
     } else if (py::isinstance<py::dict>(value)) {
-      for (const auto& [key, v] : value.cast<py::dict>()) set(name, py::str(key), v);
+      for (const auto& [key, v] : value.cast<py::dict>()) add(name, py::str(key), v);
     } else {
-      root[name] = yaml_of(value, name);  // not a section: parse_scene names it
+      add(name, "", value);  // not a section: parse_scene names it
     }
   }
-  YAML::Emitter out;
-  out << root;
   PyScene scene;
-  scene.yaml = std::string(out.c_str()) + "\n";
-  const std::string suffix = " with overrides";
-  const std::string& source = base.scene.source;
-  const bool already = source.size() >= suffix.size() && source.compare(source.size() - suffix.size(), suffix.size(), suffix) == 0;
-  scene.scene = parse_scene(scene.yaml, already ? source : source + suffix);
+  scene.scene = parse_scene_with_overrides(base.yaml, base.scene.source, changes, &scene.yaml);
   scene.calibration = base.calibration;
   // The calibration's flat area is the base cloth's; coverage of a resized cloth is relative to
   // its own size (scene_perception_options falls back to cloth.size).

@@ -124,6 +124,47 @@ TEST(BenchShards, AnySplitGivesTheTablesOfOneRunAndAKilledShardResumes) {
   EXPECT_EQ(run_clothloop(bench + "--out " + out.string() + " --shard 1/").exit_code, 2);
 }
 
+TEST(BenchVariants, AVariantRunsItsPlannerSettingsOnTheSameStatesAndIsComparedPaired) {
+  const auto dir = testing::scratch_dir();
+  write_text(dir / "tiny.yaml", kTinyScene);
+  ASSERT_EQ(run_clothloop(make_suite(dir, dir / "suite", 2)).exit_code, 0);
+  const std::string variant = "corner:max_iterations=1:pull_max=0.04";
+  const auto r = run_clothloop("bench --suite " + (dir / "suite").string() + " --methods corner," + variant +
+                               " --jobs 2 --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* x : {"exp1", "exp2"}) {
+    const auto base = nlohmann::json::parse(read_bytes(dir / "out" / "episodes" / "corner" / x / "summary.json"));
+    const auto changed = nlohmann::json::parse(read_bytes(dir / "out" / "episodes" / variant / x / "summary.json"));
+    EXPECT_EQ(base["iterations"], 2) << x;  // the suite scene's max_iterations
+    EXPECT_FALSE(base.contains("planner_sets"));
+    EXPECT_EQ(changed["iterations"], 1) << x;  // the variant's
+    EXPECT_EQ(changed["planner_sets"], nlohmann::json({"planner.max_iterations=1", "planner.pull_max=0.04"}));
+    EXPECT_EQ(changed["method"], "corner");
+  }
+  // The variant is a method of the tables, compared paired against the first.
+  const std::string paired = read_bytes(dir / "out" / "paired.csv");
+  EXPECT_NE(paired.find(variant), std::string::npos) << paired;
+
+  // Bad variants are refused before any episode runs, naming what is wrong.
+  for (const auto& [bad, named] : std::vector<std::pair<std::string, std::string>>{
+           {"corner:pull_sizing=sideways", "pull_sizing"},
+           {"corner:max_iteration=3", "max_iteration"},
+           {"corner:cloth.size=1", "planner key"},
+           {"sideways:max_iterations=1", "sideways"},
+           {"corner:pull_max=0.1/../x", "METHOD"}}) {
+    const auto refused = run_clothloop("bench --suite " + (dir / "suite").string() + " --methods corner," + bad +
+                                       " --out " + (dir / ("bad" + std::to_string(bad.size()))).string());
+    EXPECT_EQ(refused.exit_code, 2) << bad << "\n" << refused.output;
+    EXPECT_NE(refused.output.find(named), std::string::npos) << bad << "\n" << refused.output;
+    EXPECT_FALSE(fs::exists(dir / ("bad" + std::to_string(bad.size())) / "episodes")) << bad;
+  }
+  // flatten's --set changes planner keys only.
+  const auto world = run_clothloop("flatten --scene " + (dir / "tiny.yaml").string() + " --set sim.dt=0.001 --out " +
+                                   (dir / "flat").string());
+  EXPECT_EQ(world.exit_code, 2) << world.output;
+  EXPECT_NE(world.output.find("only planner.* keys"), std::string::npos) << world.output;
+}
+
 TEST(BenchSlurm, DryRunPrintsTheJobArrayScript) {
   const auto dir = testing::scratch_dir();
   write_text(dir / "tiny.yaml", kTinyScene);

@@ -84,6 +84,44 @@ TEST(Scene, OutOfRangeValuesAreRejected) {
   EXPECT_EQ(parse_scene("camera: {depth_source: points}", "s.yaml").camera.depth_source, DepthSource::points);
 }
 
+TEST(SceneOverrides, SetKeysAndMeetTheFilesOwnChecks) {
+  const std::string file = "planner: {max_iterations: 40, pull_sizing: strength}\ncloth: {mass: 0.2}\n";
+  std::string merged;
+  const Scene scene = parse_scene_with_overrides(
+      file, "s.yaml", {parse_scene_override("planner.pull_sizing=slack", "--set"), {"planner", "pull_max", "0.09"},
+                       {"camera", "width", "320"}},
+      &merged);
+  EXPECT_EQ(scene.planner.pull_sizing, PullSizing::slack);
+  EXPECT_DOUBLE_EQ(scene.planner.pull_max, 0.09);
+  EXPECT_EQ(scene.planner.max_iterations, 40);  // the file's other keys stay
+  EXPECT_DOUBLE_EQ(scene.cloth.mass, 0.2);
+  EXPECT_EQ(scene.camera.width, 320);  // a section the file lacks
+  EXPECT_EQ(scene.source, "s.yaml with overrides");
+  EXPECT_EQ(parse_scene(merged, "again").planner.pull_sizing, PullSizing::slack);
+
+  auto error = [&](const SceneOverride& o) {
+    try {
+      parse_scene_with_overrides(file, "s.yaml", {o});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error({"planner", "pull_sizing", "sideways"}).find("pull_sizing"), std::string::npos);
+  EXPECT_NE(error({"planner", "max_iteration", "3"}).find("max_iteration"), std::string::npos);
+  EXPECT_NE(error({"planner", "max_iterations", "[1, 2"}).find("planner.max_iterations"), std::string::npos);
+  EXPECT_NE(error({"planner", "max_iterations", "-3"}).find("s.yaml with overrides"), std::string::npos);
+}
+
+TEST(SceneOverrides, AssignmentsAreSectionDotKeyEqualsValue) {
+  const SceneOverride o = parse_scene_override("planner.pull_max=0.1=x", "--set");
+  EXPECT_EQ(o.section, "planner");
+  EXPECT_EQ(o.key, "pull_max");
+  EXPECT_EQ(o.value_yaml, "0.1=x");  // the first '=' splits
+  for (const char* bad : {"planner", "planner.pull_max", ".pull_max=1", "planner.=1", "pull_max=0.1"})
+    EXPECT_THROW(parse_scene_override(bad, "--set"), InputError) << bad;
+}
+
 TEST(SceneChoices, OneNameTablePerChoiceForYamlAndCommandLine) {
   // Every name reads back as its value, and the YAML reads the same names.
   for (const char* name : {"geometry", "clustering", "random", "corner"}) {

@@ -238,6 +238,21 @@ struct Scene {
 /// and out-of-range values throw InputError naming the file, line and key.
 Scene parse_scene(const std::string& yaml_text, const std::string& source);
 
+/// One change of a scene: `section.key` set to `value_yaml`, a YAML value as text ("0.05",
+/// "[30, 30]", "slack"). An empty `key` sets the top-level entry `section` itself.
+struct SceneOverride {
+  std::string section, key, value_yaml;
+};
+
+/// Parses "SECTION.KEY=VALUE" (the command line's `--set`); InputError naming `option`.
+SceneOverride parse_scene_override(const std::string& assignment, const std::string& option);
+
+/// parse_scene of `yaml_text` with `overrides` written into it, in order: a bad key or value
+/// gets the scene file's own message, under the source "<source> with overrides". The text
+/// that was parsed goes to `merged_yaml` when given.
+Scene parse_scene_with_overrides(const std::string& yaml_text, const std::string& source,
+                                 const std::vector<SceneOverride>& overrides, std::string* merged_yaml = nullptr);
+
 /// Reads a scene file (InputError if missing).
 Scene load_scene(const std::filesystem::path& path);
 
