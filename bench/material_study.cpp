@@ -7,8 +7,13 @@
 //     table_mu, thickness, shear_limit, structural_limit, clamp (0: the cloth lies free on the table)
 //   material_study strip PRESET NODES BACKEND [OUT.ply] [KEY=VALUE...]  a 2-D drape: a strip over a long table
 //   material_study curtain NODES                          a tilted sheet dropped at dt 1/240, 1/480, 1/960
+//   material_study crumples NODES DROPS SEEDS DT_DENOMINATOR...
+//                                                         seeded crumples (seeds 1..SEEDS) of the default cloth
+//     at each dt = 1/DT_DENOMINATOR: coverage and mean node height, their means with 95 % intervals, and
+//     each dt's difference from the first with its interval (Welch)
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -125,6 +130,62 @@ int curtain(int nodes) {
   return 0;
 }
 
+struct Sample {
+  double mean = 0, half_width = 0;  ///< mean and the half-width of its 95 % interval (normal, 1.96 SE)
+  double variance_of_mean = 0;
+};
+
+Sample sample_of(const std::vector<double>& values) {
+  const double n = double(values.size());
+  double mean = 0, squares = 0;
+  for (double v : values) mean += v / n;
+  for (double v : values) squares += (v - mean) * (v - mean);
+  const double variance_of_mean = n > 1 ? squares / (n - 1) / n : 0;
+  return {mean, 1.96 * std::sqrt(variance_of_mean), variance_of_mean};
+}
+
+/// Seeded grasp-and-drop crumples at several timesteps: does a crumple's outcome, as a
+/// distribution over seeds, depend on dt (issue 11)? Single crumples are chaotic (a seed's
+/// outcome at one dt says nothing of its outcome at another), so the seeds are independent
+/// samples and the comparison is of means.
+int crumples(int nodes, int drops, int seeds, const std::vector<double>& denominators) {
+  std::vector<Sample> coverage, height;
+  for (const double denominator : denominators) {
+    std::vector<double> c, h;
+    const auto start = std::chrono::steady_clock::now();
+    for (int seed = 1; seed <= seeds; ++seed) {
+      Scene scene = default_scene();
+      scene.cloth.resolution = {nodes, nodes};
+      scene.sim.timestep = 1.0 / denominator;
+      auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+      crumple(*sim, scene, drops, std::uint64_t(seed));
+      const ClothState end = sim->state();
+      double z = 0;
+      for (const Eigen::Vector3d& x : end.mesh.positions) z += x.z() / double(end.size());
+      c.push_back(projected_area(end) / (scene.cloth.size[0] * scene.cloth.size[1]));
+      h.push_back(1000 * z);
+      std::printf("seed %d dt 1/%.0f: coverage %.4f mean height %.2f mm\n", seed, denominator, c.back(), h.back());
+      std::fflush(stdout);
+    }
+    coverage.push_back(sample_of(c)), height.push_back(sample_of(h));
+    std::printf("dt 1/%.0f, %d seeds: coverage %.4f ± %.4f, mean height %.2f ± %.2f mm (%.0f s wall)\n", denominator,
+                seeds, coverage.back().mean, coverage.back().half_width, height.back().mean, height.back().half_width,
+                seconds_since(start));
+  }
+  auto difference = [](const Sample& a, const Sample& b) {  // b − a relative to a, with its 95 % interval
+    const double half = 1.96 * std::sqrt(a.variance_of_mean + b.variance_of_mean);
+    return std::array<double, 3>{(b.mean - a.mean) / a.mean, (b.mean - a.mean - half) / a.mean,
+                                 (b.mean - a.mean + half) / a.mean};
+  };
+  for (size_t k = 1; k < denominators.size(); ++k) {
+    const auto dc = difference(coverage[0], coverage[k]), dh = difference(height[0], height[k]);
+    std::printf("dt 1/%.0f against 1/%.0f: coverage %+.1f %% [%+.1f, %+.1f], mean height %+.1f %% [%+.1f, %+.1f]\n",
+                denominators[k], denominators[0], 100 * dc[0], 100 * dc[1], 100 * dc[2], 100 * dh[0], 100 * dh[1],
+                100 * dh[2]);
+  }
+  return 0;
+}
+
 /// A 0.3 m strip, `nodes` along it and enough across for square cells on a 24 mm width, laid
 /// centred across a 0.18 m wide, long table: a two-dimensional drape whose flaps are heavy
 /// elasticas hanging over the rim (no corners). Prints where the flap tips hang.
@@ -178,6 +239,12 @@ int main(int argc, char** argv) {
   if (what == "drape" && argc >= 5) return drape(argv[2], std::atoi(argv[3]), argv[4], out, overrides);
   if (what == "strip" && argc >= 5) return strip(argv[2], std::atoi(argv[3]), argv[4], out, overrides);
   if (what == "curtain" && argc == 3) return curtain(std::atoi(argv[2]));
-  std::fprintf(stderr, "usage: material_study drape PRESET NODES BACKEND [OUT.ply] | curtain NODES\n");
+  if (what == "crumples" && argc >= 6) {
+    std::vector<double> denominators;
+    for (int k = 5; k < argc; ++k) denominators.push_back(std::atof(argv[k]));
+    return crumples(std::atoi(argv[2]), std::atoi(argv[3]), std::atoi(argv[4]), denominators);
+  }
+  std::fprintf(stderr, "usage: material_study drape|strip PRESET NODES BACKEND [OUT.ply] [KEY=VALUE...] | curtain NODES | "
+                       "crumples NODES DROPS SEEDS DT_DENOMINATOR...\n");
   return 2;
 }
