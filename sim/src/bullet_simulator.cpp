@@ -53,6 +53,7 @@ class BulletClothSimulator final : public ClothSimulator {
   void move_grasped(const Eigen::Vector3d& displacement) override { held_displacement_ += displacement; }
   void release() override;
   void apply_force(const std::vector<int>& nodes, const Eigen::Vector3d& force) override;
+  ContactLayer& contact_layer() { return *contact_; }
 
  private:
   void build_world(const Scene& scene);
@@ -293,6 +294,11 @@ void BulletClothSimulator::apply_force(const std::vector<int>& nodes, const Eige
 
 std::unique_ptr<ClothSimulator> make_bullet_simulator(const Scene& scene, const ClothState& initial) {
   return std::make_unique<BulletClothSimulator>(scene, initial);
+}
+
+ContactLayer* bullet_contact_layer(ClothSimulator& sim) {
+  auto* bullet = dynamic_cast<BulletClothSimulator*>(&sim);
+  return bullet ? &bullet->contact_layer() : nullptr;
 }
 
 }  // namespace clothloop::sim_detail

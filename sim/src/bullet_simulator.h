@@ -13,4 +13,9 @@ namespace clothloop::sim_detail {
 
 std::unique_ptr<ClothSimulator> make_bullet_simulator(const Scene& scene, const ClothState& initial);
 
+class ContactLayer;
+/// The contact layer of a Bullet simulator (measurements: its stage observer and statistics),
+/// or null if `sim` is another backend.
+ContactLayer* bullet_contact_layer(ClothSimulator& sim);
+
 }  // namespace clothloop::sim_detail

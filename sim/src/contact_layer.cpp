@@ -37,6 +37,22 @@ int box_region(const Vector3d& x, const Vector3d& lo, const Vector3d& hi) {
   return code;
 }
 
+/// The part of a self-contact correction `c` that went beyond stopping the node's own motion
+/// `u` of the step along c: what pushed it out of a layer it was already too close to (or
+/// was left in by the guard, a quarter layer distance away). The correction's position stays,
+/// but this part must not become velocity: v = Δx/dt would throw the node off at
+/// (h − d)/dt (0.36 m/s for the 1.5 mm between the guard's separation and the layer distance)
+/// and the links pull it back the next step, a see-saw. So a contact only removes the
+/// approach along its direction, an inelastic contact (Bridson, Fedkiw and Anderson 2002,
+/// §7.1–7.2, whose repulsions too add at most a small fraction of the overlap as velocity).
+Vector3d separating_part(const Vector3d& c, const Vector3d& u) {
+  const double length = c.norm();
+  if (length < 1e-15) return Vector3d::Zero();
+  const Vector3d direction = c / length;
+  const double approach = std::max(0.0, -u.dot(direction));
+  return std::max(0.0, length - approach) * direction;
+}
+
 /// box_region of the points above the top face (within x and y, above z).
 constexpr int kTopRegion = (1 * 3 + 1) * 3 + 2;
 
@@ -141,6 +157,7 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
   const size_t n = p.x.size();
   touched_.assign(n, 0);
   on_table_.assign(n, 0);
+  if (observe_) observe_(ContactStage::solver, p.x);
   // The table first, so nodes lying on it can carry the layers above them: during the
   // self-collision passes they do not move (weight 0), the upper layer moves instead. A last
   // table pass catches nodes the passes pushed into the table.
@@ -157,22 +174,34 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
       project_stretch(p, dt);
     }
   }
-  if (params_.self_collision && !faces_.empty()) {
+  if (observe_) observe_(ContactStage::table, p.x);
+  const bool self_contact = params_.self_collision && !faces_.empty();
+  if (self_contact) {
+    before_self_ = p.x;
+    self_normals_.assign(n, Eigen::Matrix3d::Zero());
     find_candidate_pairs(p);
     crossings_now_.clear();
     for (int k = 0; k < params_.self_iterations; ++k) resolve_self_collisions(p);
     update_tangles();
     if (params_.table_contact) resolve_table_contact(p, dt);
+    if (params_.contact_stretch_iterations > 0)
+      contact_stretch_stats_.steps += run_stretch_solve(p, dt, params_.contact_stretch_tolerance,
+                                                        params_.contact_stretch_iterations, true);
+    if (observe_) observe_(ContactStage::self_passes, p.x);
     // Last: whatever the passes left, the cloth must not pass through itself this step.
     if (params_.crossing_guard)
       guard_.apply(p.x, p.x_start, p.inverse_mass, {on_table_, params_.table_to_world.col(2)}, touched_);
   }
+  if (observe_) observe_(ContactStage::guard, p.x);
   // Velocities follow the corrected displacement (v = scale · Δx / dt); a node resting on the
   // table keeps no velocity into it.
   const Vector3d table_normal = params_.table_to_world.col(2);
+  const bool inelastic = self_contact && params_.inelastic_self_contact;
   for (size_t i = 0; i < n; ++i) {
     if (!touched_[i]) continue;
-    p.v[i] = velocity_scale * (p.x[i] - p.x_start[i]) / dt;
+    Vector3d moved = p.x[i] - p.x_start[i];
+    if (inelastic) moved -= separating_part(p.x[i] - before_self_[i], before_self_[i] - p.x_start[i]);
+    p.v[i] = velocity_scale * moved / dt;
     if (on_table_[i]) {
       const double vn = p.v[i].dot(table_normal);
       if (vn < 0) p.v[i] -= vn * table_normal;
@@ -200,6 +229,11 @@ void ContactLayer::set_stretch_projection(double tolerance, double band, int ite
 // Built on first use: most cloths never reach the edge.
 void ContactLayer::project_stretch(ParticleView& p, double dt) {
   if (stretch_iterations_ <= 0) return;
+  stretch_stats_.steps += run_stretch_solve(p, dt, stretch_tolerance_, stretch_iterations_, false);
+}
+
+bool ContactLayer::run_stretch_solve(ParticleView& p, double dt, double tolerance, int iterations,
+                                     bool self_contacts) {
   if (!projection_) {
     std::vector<Link> structural;
     projection_links_.clear();
@@ -211,17 +245,19 @@ void ContactLayer::project_stretch(ParticleView& p, double dt) {
     projection_ = std::make_unique<FastProjection>(std::move(structural), p.x.size());
     projection_->set_damping(kStretchDamping);
   }
+  if (projection_links_.empty()) return false;
+  StretchStats& stats = self_contacts ? contact_stretch_stats_ : stretch_stats_;
   bool ran = false;
-  for (int k = 0; k < stretch_iterations_ && projection_->max_strain(p.x) > stretch_tolerance_; ++k) {
-    contact_freedom(p);
+  for (int k = 0; k < iterations && projection_->max_strain(p.x) > tolerance; ++k) {
+    contact_freedom(p, self_contacts ? &self_normals_ : nullptr);
     if (!projection_->iterate(p.x, p.inverse_mass, stretch_band_, touched_, &freedom_)) break;
     ran = true;
-    ++stretch_stats_.iterations;
+    ++stats.iterations;
     on_table_.assign(p.x.size(), 0);
     resolve_table_contact(p, dt);
     resolve_rim_contact(p);
   }
-  stretch_stats_.steps += ran;
+  return ran;
 }
 
 // One Gauss–Seidel pass of exact distance projections (stiffness 1) over the structural and
@@ -320,6 +356,7 @@ void ContactLayer::find_candidate_pairs(const ParticleView& p) {
       pairs_.push_back({i, f, near_in_rest(i, face)});
     });
   }
+  self_stats_.pairs += long(pairs_.size());
 }
 
 namespace {
@@ -394,11 +431,16 @@ void ContactLayer::resolve_self_collisions(ParticleView& p) {
     const auto& w = p.inverse_mass;
     if (w[i] == 0 && w[ia] == 0 && w[ib] == 0 && w[ic] == 0) continue;
     if (p.exempt && ((*p.exempt)[i] || (*p.exempt)[ia] || (*p.exempt)[ib] || (*p.exempt)[ic])) continue;
-    const bool tangled = is_tangled(pair);
+    const bool sides_kept = params_.sides_from_guard && params_.crossing_guard;
+    const bool tangled = !sides_kept && is_tangled(pair);
     const auto s = node_face_separation(p.x[i], p.x_start[i], p.x[ia], p.x[ib], p.x[ic], p.x_start[ia],
-                                        p.x_start[ib], p.x_start[ic], h, !pair.near_in_rest && !tangled);
+                                        p.x_start[ib], p.x_start[ic], h,
+                                        sides_kept || (!pair.near_in_rest && !tangled));
     if (!s || s->violation <= 0) continue;
     if (s->undoes_crossing || tangled) crossings_now_.push_back(pair_key(pair));
+    ++self_stats_.corrections;
+    self_stats_.crossings_undone += s->undoes_crossing;
+    self_stats_.tangled += tangled;
     const Vector3d& bary = s->bary;
     // The node moves along the direction, the face against it; a node lying on the table may
     // be lifted off it (a layer landing on it), not pushed into it.
@@ -425,6 +467,8 @@ void ContactLayer::resolve_self_collisions(ParticleView& p) {
     p.x[ib] -= bary[1] * wb * step;
     p.x[ic] -= bary[2] * wc * step;
     touched_[i] = touched_[ia] = touched_[ib] = touched_[ic] = 1;
+    const Eigen::Matrix3d normal = s->direction * s->direction.transpose();
+    for (size_t k : {i, ia, ib, ic}) self_normals_[k] += normal;
   }
 }
 
@@ -527,7 +571,7 @@ Eigen::Matrix3d free_directions(const Eigen::Matrix3d& normals) {
 // rim is measured over its contact point as over a pulley (FastProjection::set_pulley).
 // Fixing the nodes on the top instead (as static friction would) locked the links at the
 // table's corner and left the strain there.
-void ContactLayer::contact_freedom(const ParticleView& p) {
+void ContactLayer::contact_freedom(const ParticleView& p, const std::vector<Eigen::Matrix3d>* self_normals) {
   const size_t n = p.x.size();
   const Eigen::Matrix3d& R = params_.table_to_world;
   const double r = params_.node_radius, near = 0.25 * r;
@@ -558,6 +602,8 @@ void ContactLayer::contact_freedom(const ParticleView& p) {
     if (offset.norm() > r + near || offset.norm() < 1e-12) continue;
     projection_->set_pulley(k, R * (on_box + r * offset.normalized()));
   }
+  if (self_normals)
+    for (size_t i = 0; i < n; ++i) contact_normals_[i] += (*self_normals)[i];
   for (size_t i = 0; i < n; ++i)
     if (!contact_normals_[i].isZero()) freedom_[i] = free_directions(contact_normals_[i]);
 }

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <unordered_map>
 #include <vector>
@@ -41,6 +42,19 @@ struct ContactParams {
   /// How far apart (fraction of the layer distance) the guard leaves a pair it pushes apart; the
   /// passes of the next step restore the full layer distance. Small keeps its broad phase tight.
   double guard_separation = 0.25;
+  /// Self-contact corrections only take velocity away, never add it (inelastic contact, see
+  /// ContactLayer::apply); false: the velocity follows the whole corrected displacement.
+  bool inelastic_self_contact = false;
+  /// With the crossing guard on, the passes keep every pair on its side of the start of the step,
+  /// neighbours in the flat cloth and tangled pairs too: the guard forbids the crossing anyway,
+  /// and a pass that pushes a node on through a face only makes the guard push it back
+  /// (docs/contact.md "Nodes that keep moving at rest"). false: the rule before session contact8.
+  bool sides_from_guard = false;
+  /// The stretch solve after the self-collision passes (ContactLayer::apply): while a structural
+  /// link is strained by more than `contact_stretch_tolerance`, up to this many fast-projection
+  /// solves with every node in contact sliding along its contacts; 0: off.
+  int contact_stretch_iterations = 0;
+  double contact_stretch_tolerance = 0.05;
 };
 
 /// Node positions at the start and end of a step, velocities, inverse masses (0 = held).
@@ -80,6 +94,21 @@ struct StretchStats {
   long iterations = 0;  ///< linear solves, summed
 };
 
+/// The stages of a step as the contact layer sees them, for measurements
+/// (ContactLayer::set_stage_observer): the backend's solver result, after the table contact
+/// (with the edge link rounds and the stretch solve), after the self-collision passes (and the
+/// last table pass), after the crossing guard.
+enum class ContactStage { solver, table, self_passes, guard };
+using StageObserver = std::function<void(ContactStage, const std::vector<Eigen::Vector3d>& x)>;
+
+/// What the self-collision passes did so far (for measurements).
+struct SelfContactStats {
+  long pairs = 0;            ///< candidate node–face pairs, summed over steps
+  long corrections = 0;      ///< violations corrected, summed over passes
+  long crossings_undone = 0;  ///< of them, crossings of a face undone
+  long tangled = 0;          ///< of them, pairs counted as tangled
+};
+
 class ContactLayer;
 
 /// The contact layer of a scene's cloth, as both backends use it: table box with the scene's
@@ -100,6 +129,14 @@ class ContactLayer {
   void apply(ParticleView particles, double dt, double velocity_scale);
 
   const ContactParams& params() const { return params_; }
+  /// Measurements (bench/contact_study.cpp): switches ContactParams::inelastic_self_contact.
+  void set_inelastic_self_contact(bool on) { params_.inelastic_self_contact = on; }
+  void set_sides_from_guard(bool on) { params_.sides_from_guard = on; }
+  void set_contact_stretch(int iterations, double tolerance) {
+    params_.contact_stretch_iterations = iterations;
+    params_.contact_stretch_tolerance = tolerance;
+  }
+  const StretchStats& contact_stretch_stats() const { return contact_stretch_stats_; }
 
   /// The backend replaced the positions (a restored state): the crossing guard looks for
   /// intersecting triangles again on the next step.
@@ -120,6 +157,11 @@ class ContactLayer {
   /// Uses the links of set_table_link_rounds; 0 iterations turns it off.
   void set_stretch_projection(double tolerance, double band, int iterations);
   const StretchStats& stretch_stats() const { return stretch_stats_; }
+  const GuardStats& guard_stats() const { return guard_.stats(); }
+  const SelfContactStats& self_contact_stats() const { return self_stats_; }
+
+  /// Called with the positions after each stage of every step (measurements only; empty: none).
+  void set_stage_observer(StageObserver observer) { observe_ = std::move(observer); }
 
  private:
   struct Pair {
@@ -147,9 +189,14 @@ class ContactLayer {
   void resolve_rim_contact(ParticleView& p);
   void project_links(ParticleView& p, const std::vector<double>& weight);
   void project_stretch(ParticleView& p, double dt);
+  /// Up to `iterations` fast-projection solves while a structural link is strained by more than
+  /// `tolerance`, each followed by the table and rim contact; with `self_contacts`, the nodes of
+  /// this step's self-contact corrections slide along them too. Returns whether a solve ran.
+  bool run_stretch_solve(ParticleView& p, double dt, double tolerance, int iterations, bool self_contacts);
   /// Per node, the directions the stretch solve may move it in (fast_projection.h): sliding
-  /// along the table box's surface where it touches it; and the links wrapping the rim as pulleys.
-  void contact_freedom(const ParticleView& p);
+  /// along the table box's surface where it touches it (and along its self-contacts, if
+  /// `self_normals`, per node Σ n nᵀ); and the links wrapping the rim as pulleys.
+  void contact_freedom(const ParticleView& p, const std::vector<Eigen::Matrix3d>* self_normals = nullptr);
 
   std::vector<std::array<int, 3>> faces_;
   std::vector<Eigen::Vector3d> rest_;
@@ -158,6 +205,7 @@ class ContactLayer {
   // scratch reused across steps
   std::vector<Eigen::AlignedBox3d> face_boxes_;
   std::vector<double> frame_scratch_;  // step_frame's
+  std::vector<Eigen::Vector3d> before_self_;  // positions before the self-collision passes
   SpatialHash face_hash_;
   CrossingGuard guard_;
   std::vector<Pair> pairs_;
@@ -169,10 +217,13 @@ class ContactLayer {
   std::vector<int> projection_links_;  // the projection's links, as indices into round_links_
   double stretch_tolerance_ = kStretchTolerance, stretch_band_ = kStretchBand;
   int stretch_iterations_ = 0;
-  StretchStats stretch_stats_;
+  StretchStats stretch_stats_, contact_stretch_stats_;
+  std::vector<Eigen::Matrix3d> self_normals_;  // per node, Σ n nᵀ of this step's self-contact corrections
   std::vector<Eigen::Matrix3d> freedom_, contact_normals_;  // per node; normals as Σ n nᵀ
   std::vector<std::uint64_t> crossings_now_;               // pairs whose crossing was undone this step
   std::unordered_map<std::uint64_t, int> crossing_steps_;  // pair -> consecutive steps (lookups only)
+  StageObserver observe_;
+  SelfContactStats self_stats_;
 };
 
 }  // namespace clothloop::sim_detail

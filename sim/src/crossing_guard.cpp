@@ -284,7 +284,7 @@ bool CrossingGuard::resolve_crossings(std::vector<Vector3d>& x, const std::vecto
 // Calls visit(impact, nodes) for every candidate pair with a changed node that crosses.
 template <class Visit>
 void CrossingGuard::for_each_crossing(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start,
-                                      Visit&& visit) const {
+                                      Visit&& visit) {
   auto changed = [&](const std::array<int, 4>& pair_nodes) {
     return changed_[size_t(pair_nodes[0])] || changed_[size_t(pair_nodes[1])] || changed_[size_t(pair_nodes[2])] ||
            changed_[size_t(pair_nodes[3])];
@@ -295,15 +295,18 @@ void CrossingGuard::for_each_crossing(const std::vector<Vector3d>& x, const std:
     return tangled_[i(0)] || tangled_[i(1)] || tangled_[i(2)] || tangled_[i(3)] ||
            !(moved_[i(0)] || moved_[i(1)] || moved_[i(2)] || moved_[i(3)]);
   };
-  auto visit_all = [&](const auto& pairs) {
+  auto visit_all = [&](const auto& pairs, long& met) {
     for (const auto& pair : pairs) {
       const std::array<int, 4> pair_nodes = nodes(pair);
       if (!changed(pair_nodes) || skip(pair_nodes)) continue;
-      if (const auto hit = impact(pair, x, x_start)) visit(*hit, pair_nodes);
+      if (const auto hit = impact(pair, x, x_start)) {
+        ++met;
+        visit(*hit, pair_nodes);
+      }
     }
   };
-  visit_all(vertex_faces_);
-  visit_all(edge_edges_);
+  visit_all(vertex_faces_, stats_.vertex_face_crossings);
+  visit_all(edge_edges_, stats_.edge_edge_crossings);
 }
 
 int CrossingGuard::find_zone(int node) {

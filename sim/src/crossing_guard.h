@@ -45,10 +45,12 @@ struct GuardStats {
   long impacts = 0;           ///< crossing pairs pushed apart
   long zone_rounds = 0;       ///< rounds of impact zones (steps where pushing was not enough)
   long frozen_nodes = 0;      ///< node-steps whose motion was taken back
-  long unresolved_pairs = 0;
+  long unresolved_pairs = 0;  ///< crossings left because every node of the pair was held
   long broad_phases = 0;        ///< times the broad phase ran (its pairs are kept across steps)
   long vertex_face_pairs = 0;   ///< pairs found, summed over the broad phases
-  long edge_edge_pairs = 0;  ///< crossings left because every node of the pair was held
+  long edge_edge_pairs = 0;  ///< edge–edge pairs found, summed over the broad phases
+  long vertex_face_crossings = 0;  ///< crossing (or touching) pairs met, vertex–face
+  long edge_edge_crossings = 0;    ///< and edge–edge
 };
 
 class CrossingGuard {
@@ -120,7 +122,7 @@ class CrossingGuard {
   void update_candidates(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start);
   template <class Visit>
   void for_each_crossing(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
-                         Visit&& visit) const;
+                         Visit&& visit);
   template <class Resolve>
   bool resolve_crossings(std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
                          int max_rounds, Resolve&& resolve);
