@@ -10,7 +10,7 @@
 //   contact_study fold STEPS [KEY=VALUE...]                the default cloth folded in half, settled
 // keys: out=PATH (save the crumpled state), top=N (nodes listed), warmup=STEPS (stepped before
 // the window, default 0), iters, friction (cloth–cloth μ), guard (0/1), dt, res (nodes a side),
-// size (m a side), inelastic (0/1: ContactParams::inelastic_self_contact), sides (0/1:
+// size (m a side), tilt (table, degrees), lift_low (crumple lift, m), settle_max (s), inelastic (0/1: ContactParams::inelastic_self_contact), sides (0/1:
 // ContactParams::sides_from_guard), stretch (iterations of the stretch solve after the passes,
 // ContactParams::contact_stretch_iterations), stretch_tol (its tolerance).
 //
@@ -109,6 +109,9 @@ bool apply_key(Scene& scene, const std::string& kv, std::string& out, int& top, 
   else if (key == "stretch_tol") g_stretch_tolerance = v;
   else if (key == "res") scene.cloth.resolution = {int(v), int(v)};
   else if (key == "size") scene.cloth.size = {v, v};
+  else if (key == "tilt") scene.table.tilt_deg = v;
+  else if (key == "lift_low") scene.crumple.lift_height[0] = v;
+  else if (key == "settle_max") scene.sim.settle_max_time = v;
   else return false;
   return true;
 }
@@ -183,8 +186,11 @@ int main(int argc, char** argv) {
     double settled_s = 0;
     int unsettled = 0;
     for (const SettleResult& r : crumple(*sim, scene, drops, seed)) settled_s += r.duration_s, unsettled += !r.settled;
-    std::printf("crumple %d drops seed %d: %.2f s simulated, settles %.2f s (%d not settled), %.1f s wall\n", drops,
-                int(seed), sim->time(), settled_s, unsettled,
+    const ClothState crumpled = sim->state();
+    const double coverage =
+        projected_area(crumpled, 0.002) / (scene.cloth.size[0] * scene.cloth.size[1]);  // of the flat cloth
+    std::printf("crumple %d drops seed %d: %.2f s simulated, settles %.2f s (%d not settled), coverage %.3f, "
+                "%.1f s wall\n", drops, int(seed), sim->time(), settled_s, unsettled, coverage,
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     if (!out.empty()) save_state(out, sim->state());
   } else if (make_fold) {

@@ -49,7 +49,7 @@ struct ContactParams {
   /// neighbours in the flat cloth and tangled pairs too: the guard forbids the crossing anyway,
   /// and a pass that pushes a node on through a face only makes the guard push it back
   /// (docs/contact.md "Nodes that keep moving at rest"). false: the rule before session contact8.
-  bool sides_from_guard = false;
+  bool sides_from_guard = true;
   /// The stretch solve after the self-collision passes (ContactLayer::apply): while a structural
   /// link is strained by more than `contact_stretch_tolerance`, up to this many fast-projection
   /// solves with every node in contact sliding along its contacts; 0: off.

@@ -19,10 +19,13 @@ using testing::scratch_dir;
 using testing::write_text;
 
 /// A small cloth that halts after its first observation (no planning): the first record is all
-/// we read.
+/// we read. The seed's crumple must stay crumpled: with seed 3 the 3-drop crumple on the tilted
+/// table lay flat again after the contact change of session contact8 (coverage 0.985, against
+/// 0.587 before; crumples are chaotic, seeds 1, 4, 5, 6 went 0.66 → 0.81, 0.47 → 0.43,
+/// 0.64 → 0.52, 0.81 → 0.69), and calibrate rightly refused the empty range.
 constexpr const char* kSmallCloth =
     "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\n"
-    "sim: {settle_max_time: 1.5, seed: 3}\n"
+    "sim: {settle_max_time: 1.5, seed: 5}\n"
     "crumple: {lift_height: [0.3, 0.4]}\n"
     "planner: {max_iterations: 0}\n";
 

@@ -21,3 +21,5 @@ clothloop_test(sim_crumple_long_tests
 clothloop_test(sim_drape_tests
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/drape/drape_test.cpp
   LIBS clothloop_sim)
+# the crumple tests read the crossing guard's statistics (sim/src internals)
+target_include_directories(sim_crumple_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)

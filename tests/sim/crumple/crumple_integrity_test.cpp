@@ -3,6 +3,8 @@
 // Minutes of simulation in all, so outside the sanitizer subset.
 #include <gtest/gtest.h>
 
+#include "bullet_simulator.h"  // sim/src: the contact layer's statistics
+#include "contact_layer.h"
 #include "crumple_fixture.h"
 
 namespace clothloop {
@@ -29,6 +31,29 @@ TEST(CrumpleIntegrity, WithoutTheGuardCrumplesIntersect) {
   Scene scene = default_scene();
   scene.cloth.crossing_guard = false;
   EXPECT_GT(crumple_and_inspect(scene, 3, 1).intersecting_triangle_pairs, 0);
+}
+
+// A crumpled cloth at rest stays at rest (docs/contact.md "Nodes that keep moving at rest"): the
+// passes keep every pair on the side the guard keeps it on, so nodes in tight contacts are not
+// pushed through a face by the passes and back by the guard every step. Before, the same crumple
+// rebuilt the guard's broad phase on 203 of these 240 steps (nodes leaving their 1 mm margins),
+// with 26 impacts a step and a mean node speed of 4.8 mm/s; now 2 broad phases, 5 impacts,
+// 2 mm/s.
+TEST(CrumpleIntegrity, ACrumpledClothAtRestKeepsItsBroadPhase) {
+  const Scene scene = default_scene();
+  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+  crumple(*sim, scene, 3, 1);
+  const sim_detail::ContactLayer* layer = sim_detail::bullet_contact_layer(*sim);
+  ASSERT_NE(layer, nullptr);
+  const sim_detail::GuardStats before = layer->guard_stats();
+  const int steps = 240;  // 1 s
+  for (int k = 0; k < steps; ++k) sim->step();
+  const sim_detail::GuardStats& after = layer->guard_stats();
+  EXPECT_LT(after.broad_phases - before.broad_phases, steps / 4);
+  EXPECT_LT(double(after.impacts - before.impacts) / steps, 12.0);
+  const StateReport r = inspect_state(sim->state());
+  EXPECT_EQ(r.intersecting_triangle_pairs, 0);
+  EXPECT_LT(r.mean_speed, 0.0035);  // m/s
 }
 
 }  // namespace
