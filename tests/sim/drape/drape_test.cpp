@@ -67,7 +67,7 @@ TEST(Drape, TheStretchSolveHoldsTheCornerLinksAtFortyNodes) {
 TEST(Drape, CottonOnBulletAgreesWithinTenPercentAtFortyAndSixtyNodes) {
   // Issue 11. Before, with the cloth free on the table and the bending's damping in its elastic
   // solve (bending.h), the flaps kinked over the rim more on the finer mesh: DC 0.467 / 0.41.
-  // Then 0.62 / 0.59; with the implicit shear (sim/src/shear.h) 0.702 / 0.705.
+  // Now 0.62 / 0.59.
   const DrapeResult coarse = drape("cotton", 40), fine = drape("cotton", 60);
   EXPECT_TRUE(coarse.settled);
   EXPECT_TRUE(fine.settled);
@@ -76,8 +76,7 @@ TEST(Drape, CottonOnBulletAgreesWithinTenPercentAtFortyAndSixtyNodes) {
 
 TEST(Drape, CottonDrapesAlikeOnBothBackendsAtFortyNodes) {
   // Issue 11: the same material on both solvers. At 40² Bullet 0.62, mass-spring 0.64 (with the
-  // bending's damping in its elastic solve Bullet read 0.545, 15 % below); with the implicit
-  // shear and the edge rounds on structural links, 0.702 and 0.659.
+  // bending's damping in its elastic solve Bullet read 0.545, 15 % below).
   const DrapeResult bullet = drape("cotton", 40), massspring = drape("cotton", 40, SimBackend::massspring);
   EXPECT_TRUE(massspring.settled);
   EXPECT_NEAR(bullet.coefficient, massspring.coefficient, 0.1 * massspring.coefficient);
