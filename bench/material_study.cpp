@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "clothloop/core/errors.h"
 #include "clothloop/core/fabric.h"
 #include "clothloop/core/scene.h"
 #include "clothloop/sim/cloth_state.h"
@@ -152,13 +153,20 @@ int crumples(int nodes, int drops, int seeds, const std::vector<double>& denomin
   std::vector<Sample> coverage, height;
   for (const double denominator : denominators) {
     std::vector<double> c, h;
+    int failures = 0;
     const auto start = std::chrono::steady_clock::now();
     for (int seed = 1; seed <= seeds; ++seed) {
       Scene scene = default_scene();
       scene.cloth.resolution = {nodes, nodes};
       scene.sim.timestep = 1.0 / denominator;
       auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
-      crumple(*sim, scene, drops, std::uint64_t(seed));
+      try {
+        crumple(*sim, scene, drops, std::uint64_t(seed));
+      } catch (const SimulationError& e) {  // counted and named, not a sample
+        std::printf("seed %d dt 1/%.0f: failed: %s\n", seed, denominator, e.what());
+        ++failures;
+        continue;
+      }
       const ClothState end = sim->state();
       double z = 0;
       for (const Eigen::Vector3d& x : end.mesh.positions) z += x.z() / double(end.size());
@@ -168,8 +176,8 @@ int crumples(int nodes, int drops, int seeds, const std::vector<double>& denomin
       std::fflush(stdout);
     }
     coverage.push_back(sample_of(c)), height.push_back(sample_of(h));
-    std::printf("dt 1/%.0f, %d seeds: coverage %.4f ± %.4f, mean height %.2f ± %.2f mm (%.0f s wall)\n", denominator,
-                seeds, coverage.back().mean, coverage.back().half_width, height.back().mean, height.back().half_width,
+    std::printf("dt 1/%.0f, %d seeds (%d failed): coverage %.4f ± %.4f, mean height %.2f ± %.2f mm (%.0f s wall)\n",
+                denominator, int(c.size()), failures, coverage.back().mean, coverage.back().half_width, height.back().mean, height.back().half_width,
                 seconds_since(start));
   }
   auto difference = [](const Sample& a, const Sample& b) {  // b − a relative to a, with its 95 % interval
