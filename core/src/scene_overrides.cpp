@@ -20,13 +20,9 @@ SceneOverride parse_scene_override(const std::string& assignment, const std::str
 
 namespace {
 
+/// The value as strictly as a scene file's text (no aliases, no second document, …).
 YAML::Node value_of(const SceneOverride& o, const std::string& source) {
-  const std::string name = o.key.empty() ? o.section : o.section + "." + o.key;
-  try {
-    return YAML::Load(o.value_yaml);
-  } catch (const YAML::Exception& e) {
-    throw InputError(source + ": " + name + ": '" + o.value_yaml + "' is not a YAML value (" + e.msg + ")");
-  }
+  return core_detail::load_strict_yaml(o.value_yaml, source + ": " + (o.key.empty() ? o.section : o.section + "." + o.key));
 }
 
 }  // namespace

@@ -110,6 +110,7 @@ TEST(SceneOverrides, SetKeysAndMeetTheFilesOwnChecks) {
   EXPECT_NE(error({"planner", "pull_sizing", "sideways"}).find("pull_sizing"), std::string::npos);
   EXPECT_NE(error({"planner", "max_iteration", "3"}).find("max_iteration"), std::string::npos);
   EXPECT_NE(error({"planner", "max_iterations", "[1, 2"}).find("planner.max_iterations"), std::string::npos);
+  EXPECT_NE(error({"planner", "lookahead_distances", "[&a 1, *a]"}).find("anchors"), std::string::npos);
   EXPECT_NE(error({"planner", "max_iterations", "-3"}).find("s.yaml with overrides"), std::string::npos);
 }
 
