@@ -15,11 +15,15 @@ function(clothloop_test name)
     CLOTHLOOP_EXE="$<TARGET_FILE:clothloop>"
     SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+  # A test counts as skipped only when it says so with the marker CLOTHLOOP_TEST_SKIPPED
+  # (GTEST_SKIP() << "CLOTHLOOP_TEST_SKIPPED: why"): CMake's default skip pattern, gtest's
+  # "[  SKIPPED ]", also matches the tests of a fixture whose SetUpTestSuite failed, and would
+  # report that failure as a skip.
+  set(properties TIMEOUT 600 SKIP_REGULAR_EXPRESSION CLOTHLOOP_TEST_SKIPPED)
   if(T_LABELS)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "${T_LABELS}")
-  else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    list(APPEND properties LABELS "${T_LABELS}")
   endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
 foreach(module core sim render perception planner app install)

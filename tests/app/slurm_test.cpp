@@ -62,7 +62,7 @@ std::map<fs::path, fs::file_time_type> summaries(const fs::path& out) {
 
 TEST(BenchSlurm, AJobArrayGivesTheTablesOfOneRunAndResubmittingRedoesNothingFinished) {
   const std::string why = missing_slurm();
-  if (!why.empty()) GTEST_SKIP() << "Slurm test skipped: " << why;
+  if (!why.empty()) GTEST_SKIP() << "CLOTHLOOP_TEST_SKIPPED: Slurm test skipped: " << why;
   const auto dir = testing::scratch_dir();
   // The cluster's folder is short: it holds unix sockets (at most 108 bytes of path).
   const fs::path cluster_dir = "/tmp/clothloop-slurm." + std::to_string(::getpid());

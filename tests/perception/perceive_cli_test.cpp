@@ -60,9 +60,9 @@ CommandRun perceive(const std::string& arguments) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
 }
 
-#define RUN_OR_SKIP(run, arguments)                       \
+#define RUN_OR_FAIL(run, arguments)                       \
   const CommandRun run = perceive(arguments);                    \
-  if (run.code == -2) GTEST_SKIP() << run.output;
+  ASSERT_NE(run.code, -2) << run.output;
 
 nlohmann::json read_json(const fs::path& path) {
   std::ifstream in(path);
@@ -79,7 +79,7 @@ TEST(PerceiveCommand, RealKinectImagesGiveJsonAndOverlay) {
     const fs::path out = scratch_dir() / (std::string(name) + ".json");
     const fs::path overlay = scratch_dir() / (std::string(name) + ".overlay.png");
     fs::remove(out), fs::remove(overlay);
-    RUN_OR_SKIP(run, "--depth " + quoted(kReal / name) + " --method " + method + " --out " + quoted(out) +
+    RUN_OR_FAIL(run, "--depth " + quoted(kReal / name) + " --method " + method + " --out " + quoted(out) +
                          " --overlay " + quoted(overlay));
     ASSERT_EQ(run.code, 0) << run.output;
     const nlohmann::json j = read_json(out);
@@ -118,7 +118,7 @@ TEST(PerceiveCommand, SimulatedRidgeWithCameraFileAndCalibration) {
   calibration.coverage = CalibrationRange{1.0, 0.4};
   calibration.flat_area_m2 = 0.16;
   write_calibration(calibration_file, calibration);
-  RUN_OR_SKIP(run, "--depth " + quoted(depth) + " --camera " + quoted(camera_file) + " --calibration " +
+  RUN_OR_FAIL(run, "--depth " + quoted(depth) + " --camera " + quoted(camera_file) + " --calibration " +
                        quoted(calibration_file) + " --out " + quoted(out));
   ASSERT_EQ(run.code, 0) << run.output;
   const nlohmann::json j = read_json(out);
@@ -149,11 +149,11 @@ TEST(PerceiveCommand, TheSceneGivesTheTablePoseACameraFileLacks) {
   write_camera_yaml(camera_file, test::test_camera());
   std::ofstream(scene) << "table: {tilt_deg: 10}\ncloth: {size: [0.3, 0.3]}\n";
   const fs::path untilted = scratch_dir() / "untilted.json", posed = scratch_dir() / "posed.json";
-  RUN_OR_SKIP(without, "--depth " + quoted(depth) + " --camera " + quoted(camera_file) + " --flat-area 0.09 --out " +
+  RUN_OR_FAIL(without, "--depth " + quoted(depth) + " --camera " + quoted(camera_file) + " --flat-area 0.09 --out " +
                            quoted(untilted));
   ASSERT_EQ(without.code, 0) << without.output;
   EXPECT_GT(read_json(untilted)["flatness"]["coverage"]["raw"].get<double>(), 1.5);
-  RUN_OR_SKIP(with, "--depth " + quoted(depth) + " --camera " + quoted(camera_file) + " --scene " + quoted(scene) +
+  RUN_OR_FAIL(with, "--depth " + quoted(depth) + " --camera " + quoted(camera_file) + " --scene " + quoted(scene) +
                         " --out " + quoted(posed));
   ASSERT_EQ(with.code, 0) << with.output;
   const nlohmann::json j = read_json(posed);
@@ -225,7 +225,7 @@ TEST(BadInput, PerceiveExitsWithCode2AndAMessage) {
       {"--depth " + real + " --calibration " + quoted(scratch_dir() / "absent.json") + out, "absent.json"},
   };
   for (const auto& [arguments, message] : cases) {
-    RUN_OR_SKIP(run, arguments);
+    RUN_OR_FAIL(run, arguments);
     EXPECT_EQ(run.code, 2) << arguments << "\n" << run.output;
     EXPECT_NE(run.output.find(message), std::string::npos) << arguments << "\n" << run.output;
   }

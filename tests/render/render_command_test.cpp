@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 class RenderCommand : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(CLOTHLOOP_EXE)) GTEST_SKIP() << "clothloop binary not built: " << CLOTHLOOP_EXE;
+    ASSERT_TRUE(fs::exists(CLOTHLOOP_EXE)) << "clothloop binary not built: " << CLOTHLOOP_EXE;
     dir_ = fs::temp_directory_path() / ("clothloop_render_command_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
