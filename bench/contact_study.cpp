@@ -11,7 +11,7 @@
 // keys: out=PATH (save the crumpled state), top=N (nodes listed), warmup=STEPS (stepped before
 // the window, default 0), iters, friction (cloth–cloth μ), guard (0/1), dt, res (nodes a side),
 // size (m a side), tilt (table, degrees), lift_low (crumple lift, m), settle_max (s), inelastic (0/1: ContactParams::inelastic_self_contact), sides (0/1:
-// ContactParams::sides_from_guard), stretch (iterations of the stretch solve after the passes,
+// ContactParams::sides_from_guard), guard_friction (0/1: ContactParams::guard_friction), stretch (iterations of the stretch solve after the passes,
 // ContactParams::contact_stretch_iterations), stretch_tol (its tolerance).
 //
 // Per stage of every step in the window (Bullet's own step split into its inertial part
@@ -80,13 +80,14 @@ double max_strain(const std::vector<Vector3d>& x, const std::vector<sim_detail::
 }
 
 /// Contact-layer switches of the study (applied to the simulator's layer); -1: the default.
-int g_inelastic = -1, g_sides = -1, g_node = -1, g_stretch = -1;
+int g_inelastic = -1, g_sides = -1, g_node = -1, g_stretch = -1, g_guard_friction = -1;
 double g_stretch_tolerance = 0.05;
 
 void configure_layer(ClothSimulator& sim) {
   sim_detail::ContactLayer* layer = sim_detail::bullet_contact_layer(sim);
   if (layer && g_inelastic >= 0) layer->set_inelastic_self_contact(g_inelastic != 0);
   if (layer && g_sides >= 0) layer->set_sides_from_guard(g_sides != 0);
+  if (layer && g_guard_friction >= 0) layer->set_guard_friction(g_guard_friction != 0);
   if (layer && g_stretch >= 0) layer->set_contact_stretch(g_stretch, g_stretch_tolerance);
 }
 
@@ -104,6 +105,7 @@ bool apply_key(Scene& scene, const std::string& kv, std::string& out, int& top, 
   else if (key == "dt") scene.sim.timestep = v;
   else if (key == "inelastic") g_inelastic = int(v);
   else if (key == "sides") g_sides = int(v);
+  else if (key == "guard_friction") g_guard_friction = int(v);
   else if (key == "node") g_node = int(v);
   else if (key == "stretch") g_stretch = int(v);
   else if (key == "stretch_tol") g_stretch_tolerance = v;

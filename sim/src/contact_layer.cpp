@@ -144,7 +144,7 @@ ContactLayer::ContactLayer(std::vector<std::array<int, 3>> faces, std::vector<Ve
       params_(params),
       face_hash_(cell_size),
       guard_(faces_, cell_size, params.guard_tolerance * params.layer_distance,
-             params.guard_separation * params.layer_distance) {}
+             params.guard_separation * params.layer_distance, params.guard_friction ? params.cloth_friction : 0.0) {}
 
 bool ContactLayer::near_in_rest(int node, const std::array<int, 3>& face) const {
   const double limit = kNearRestCells * cell_size_;

@@ -50,6 +50,9 @@ struct ContactParams {
   /// and a pass that pushes a node on through a face only makes the guard push it back
   /// (docs/contact.md "Nodes that keep moving at rest"). false: the rule before session contact8.
   bool sides_from_guard = true;
+  /// The guard's impacts carry Coulomb friction at `cloth_friction` (CrossingGuard::push_apart):
+  /// the pair's sliding over the step is shortened by up to μ × the normal correction.
+  bool guard_friction = false;
   /// The stretch solve after the self-collision passes (ContactLayer::apply): while a structural
   /// link is strained by more than `contact_stretch_tolerance`, up to this many fast-projection
   /// solves with every node in contact sliding along its contacts; 0: off.
@@ -132,6 +135,11 @@ class ContactLayer {
   /// Measurements (bench/contact_study.cpp): switches ContactParams::inelastic_self_contact.
   void set_inelastic_self_contact(bool on) { params_.inelastic_self_contact = on; }
   void set_sides_from_guard(bool on) { params_.sides_from_guard = on; }
+  /// Measurements: switches ContactParams::guard_friction.
+  void set_guard_friction(bool on) {
+    params_.guard_friction = on;
+    guard_.set_friction(on ? params_.cloth_friction : 0.0);
+  }
   void set_contact_stretch(int iterations, double tolerance) {
     params_.contact_stretch_iterations = iterations;
     params_.contact_stretch_tolerance = tolerance;

@@ -23,10 +23,11 @@ Motion motion(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_sta
 }  // namespace
 
 CrossingGuard::CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_size, double tolerance,
-                             double separation)
+                             double separation, double friction)
     : faces_(std::move(faces)),
       tolerance_(tolerance),
       separation_(separation),
+      friction_(friction),
       cell_size_(cell_size),
       inverse_cell_(1.0 / cell_size),
       face_hash_(cell_size),
@@ -219,7 +220,8 @@ std::array<int, 4> CrossingGuard::nodes(const EdgeEdge& pair) const {
 // in proportion to their weights and inverse masses, each move capped at the correction (a
 // face vertex of small weight would otherwise be flung). False if no node of the pair may move.
 bool CrossingGuard::push_apart(const Impact& hit, const std::array<int, 4>& pair_nodes, std::vector<Vector3d>& x,
-                               const std::vector<double>& inverse_mass, const TableSupport& table) {
+                               const std::vector<Vector3d>& x_start, const std::vector<double>& inverse_mass,
+                               const TableSupport& table) {
   double separation = 0, denominator = 0, largest = 0;
   std::array<double, 4> weight{};
   for (size_t k = 0; k < 4; ++k) {
@@ -237,7 +239,39 @@ bool CrossingGuard::push_apart(const Impact& hit, const std::array<int, 4>& pair
     const size_t i = size_t(pair_nodes[k]);
     x[i] += (hit.weights[k] * weight[k] * scale) * hit.normal;
   }
+  if (friction_ > 0) apply_friction(hit, pair_nodes, correction, x, x_start, inverse_mass, table);
   return true;
+}
+
+// Coulomb friction of the impact (Bridson et al. 2002, §7.2, in displacements): the pair's
+// relative sliding over the step, u_t (the part of Σ w_k (x_k − x_start_k) across the normal),
+// is shortened by up to μ × the normal correction, shared as the correction is. Without it a
+// node that the links drag along a face keeps that slide as velocity each time the guard stops
+// it, and a tight contact can cycle (docs/contact.md "Not every crumple is quiet").
+void CrossingGuard::apply_friction(const Impact& hit, const std::array<int, 4>& pair_nodes, double normal_correction,
+                                   std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start,
+                                   const std::vector<double>& inverse_mass, const TableSupport& table) const {
+  Vector3d slide = Vector3d::Zero();
+  for (size_t k = 0; k < 4; ++k) {
+    const size_t i = size_t(pair_nodes[k]);
+    slide += hit.weights[k] * (x[i] - x_start[i]);
+  }
+  slide -= slide.dot(hit.normal) * hit.normal;
+  const double length = slide.norm();
+  if (length < 1e-12) return;
+  const Vector3d against = -slide / length;  // moving the first primitive along it shortens the slide
+  double denominator = 0, largest = 0;
+  std::array<double, 4> weight{};
+  for (size_t k = 0; k < 4; ++k) {
+    const size_t i = size_t(pair_nodes[k]);
+    weight[k] = table.weight(i, inverse_mass, hit.weights[k] >= 0 ? against : Vector3d(-against));
+    denominator += hit.weights[k] * hit.weights[k] * weight[k];
+    largest = std::max(largest, std::abs(hit.weights[k]) * weight[k]);
+  }
+  if (denominator <= 0) return;
+  const double shortening = std::min(length, friction_ * normal_correction);
+  const double scale = shortening / denominator * std::min(1.0, denominator / largest);
+  for (size_t k = 0; k < 4; ++k) x[size_t(pair_nodes[k])] += (hit.weights[k] * weight[k] * scale) * against;
 }
 
 // True if the pairs of the last broad phase still hold every pair that could touch this step:
@@ -400,7 +434,7 @@ int CrossingGuard::apply(std::vector<Vector3d>& x, const std::vector<Vector3d>& 
   // cannot pass through each other.
   bool stuck = false;  // a crossing pair none of whose nodes may be pushed (e.g. all on the table)
   auto push = [&](const Impact& hit, const std::array<int, 4>& pair_nodes) {
-    if (!push_apart(hit, pair_nodes, x, inverse_mass, table)) {
+    if (!push_apart(hit, pair_nodes, x, x_start, inverse_mass, table)) {
       stuck = true;
       return false;
     }

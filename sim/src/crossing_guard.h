@@ -56,8 +56,11 @@ struct GuardStats {
 class CrossingGuard {
  public:
   /// `cell_size` (m): the typical edge length; `tolerance` (m): how close counts as touching;
-  /// `separation` (m): how far apart an impact leaves a pair along its normal.
-  CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_size, double tolerance, double separation);
+  /// `separation` (m): how far apart an impact leaves a pair along its normal; `friction`: the
+  /// Coulomb μ of an impact (0: frictionless), see push_apart.
+  CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_size, double tolerance, double separation,
+                double friction = 0.0);
+  void set_friction(double friction) { friction_ = friction; }
 
   /// Corrects the end-of-step positions x (x_start at the start) so no vertex–face or edge–edge
   /// pair passes through each other. Nodes of inverse mass 0 are held (the gripper moves them);
@@ -127,11 +130,15 @@ class CrossingGuard {
   bool resolve_crossings(std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
                          int max_rounds, Resolve&& resolve);
   bool push_apart(const Impact& hit, const std::array<int, 4>& pair_nodes, std::vector<Eigen::Vector3d>& x,
-                  const std::vector<double>& inverse_mass, const TableSupport& table);
+                  const std::vector<Eigen::Vector3d>& x_start, const std::vector<double>& inverse_mass,
+                  const TableSupport& table);
+  void apply_friction(const Impact& hit, const std::array<int, 4>& pair_nodes, double normal_correction,
+                      std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
+                      const std::vector<double>& inverse_mass, const TableSupport& table) const;
 
   std::vector<std::array<int, 3>> faces_;
   std::vector<std::array<int, 2>> edges_;       // unique, a < b
-  double tolerance_, separation_;
+  double tolerance_, separation_, friction_;
   double cell_size_;  // m, the smallest cell of the broad phase (the typical edge length)
   double inverse_cell_;  // 1 / cell_size_, as the spatial hash computes it
 

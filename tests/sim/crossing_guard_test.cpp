@@ -166,6 +166,29 @@ TEST(CrossingGuard, HeldSheetStaysWhereTheGripperHasItAndTheTriangleStopsAbove) 
   EXPECT_FALSE(intersect(s.faces, fall.x));
 }
 
+// With friction (ContactParams::guard_friction) an impact also shortens the pair's sliding by up
+// to μ × its normal correction (Bridson et al. 2002 §7.2): the triangle falling 7 mm through the
+// held sheet while sliding 2 mm sideways is stopped 3.5 mm below where it would have gone, so at
+// μ = 0.5 it keeps at most 2 − 1.75 = 0.25 mm of its slide; frictionless it keeps all 2 mm.
+TEST(CrossingGuard, FrictionShortensTheSlideOfAnImpactByMuTimesItsCorrection) {
+  TwoSheets s;
+  for (int k = 0; k < 4; ++k) s.inverse_mass[size_t(k)] = 0;
+  for (double mu : {0.0, 0.5}) {
+    std::vector<V> x = s.x_start;
+    for (int k = 4; k < 7; ++k) x[size_t(k)] += V(0.002, 0, -0.007);
+    std::vector<char> touched(7, 0);
+    CrossingGuard guard(s.faces, 0.01, 1e-4, 5e-4, mu);
+    guard.apply(x, s.x_start, s.inverse_mass, {s.on_table, V::UnitZ()}, touched);
+    EXPECT_FALSE(intersect(s.faces, x));
+    for (int k = 4; k < 7; ++k) {
+      const V moved = x[size_t(k)] - s.x_start[size_t(k)];
+      EXPECT_NEAR(x[size_t(k)].z(), 5e-4, 1e-9) << "node " << k;  // the separation above the sheet
+      if (mu == 0) EXPECT_NEAR(moved.x(), 0.002, 1e-9) << "node " << k;
+      else EXPECT_NEAR(moved.x(), 0.002 - mu * 0.0035, 1e-9) << "node " << k;
+    }
+  }
+}
+
 // The broad phase works in a frame moving with the cloth (spatial_hash.h, StepFrame): a common
 // translation of every node changes no distance at any moment of the step, so the guard must
 // find the same crossing and stop it the same way, however fast the two sheets fly together.
