@@ -8,6 +8,8 @@
 //   contact_study crumple DROPS SEED STEPS [KEY=VALUE...]  crumple the default cloth first
 //   contact_study pull STATE.ply... [KEY=VALUE...]         per state: a pull, then settle()
 //   contact_study fold STEPS [KEY=VALUE...]                the default cloth folded in half, settled
+//   contact_study drag STATE.ply GX GY DX DY [KEY=VALUE...] a planner drag (grasp at GX GY, moved by
+//                                                          DX DY, m), then settle(): guard counts step by step
 // keys: out=PATH (save the crumpled state), top=N (nodes listed), warmup=STEPS (stepped before
 // the window, default 0), iters, friction (cloth–cloth μ), guard (0/1), dt, res (nodes a side),
 // size (m a side), tilt (table, degrees), lift_low (crumple lift, m), settle_max (s), inelastic (0/1: ContactParams::inelastic_self_contact), sides (0/1:
@@ -157,10 +159,53 @@ int pull_and_settle(int argc, char** argv) {
   return 0;
 }
 
+/// The `drag` mode (see the top): one planner drag, step by step, until it ends or blows up.
+int drag_step_by_step(int argc, char** argv) {
+  if (argc < 7) {
+    std::fprintf(stderr, "usage: contact_study drag STATE.ply GX GY DX DY [KEY=VALUE...]\n");
+    return 2;
+  }
+  Scene scene = default_scene();
+  std::string out;
+  int top = 0, warmup = 0;
+  for (int arg = 7; arg < argc; ++arg)
+    if (!apply_key(scene, argv[arg], out, top, warmup)) std::fprintf(stderr, "unknown key %s\n", argv[arg]);
+  const ClothState initial = load_state(argv[2], {}, scene.cloth.mass, scene.cloth.thickness);
+  auto sim = make_simulator(scene, initial);
+  configure_layer(*sim);
+  const std::vector<sim_detail::Link> links = sim_detail::cloth_links(initial);
+  const sim_detail::ContactLayer* layer = sim_detail::bullet_contact_layer(*sim);
+  sim_detail::GuardStats last = layer ? layer->guard_stats() : sim_detail::GuardStats{};
+  int step = 0;
+  auto observe = [&](const ClothSimulator& s) {
+    const ClothState now = s.state();
+    int over10 = 0;
+    const double strain = max_strain(now.mesh.positions, links, &over10);
+    const sim_detail::GuardStats stats = layer ? layer->guard_stats() : sim_detail::GuardStats{};
+    std::printf("step %4d t %.4f strain %6.1f %% (%3d > 10 %%) impacts %3ld zone rounds %2ld frozen %3ld unresolved %ld\n",
+                step++, s.time(), 100 * strain, over10, stats.impacts - last.impacts,
+                stats.zone_rounds - last.zone_rounds, stats.frozen_nodes - last.frozen_nodes,
+                stats.unresolved_pairs - last.unresolved_pairs);
+    last = stats;
+  };
+  const Eigen::Vector2d grasp(std::atof(argv[3]), std::atof(argv[4])), move(std::atof(argv[5]), std::atof(argv[6]));
+  try {
+    execute_drag(*sim, scene.gripper, scene.cloth.thickness, grasp, scene.gripper.lift_height, move, observe);
+    std::printf("released; settling\n");
+    if (!out.empty()) save_state(out, sim->state());  // out=PATH: the state at the release
+    settle(*sim, scene.sim, observe);
+  } catch (const std::exception& e) {
+    std::printf("failed: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "pull") return pull_and_settle(argc, argv);
+  if (argc >= 2 && std::string(argv[1]) == "drag") return drag_step_by_step(argc, argv);
   if (argc < 3) {
     std::fprintf(stderr, "usage: contact_study STATE.ply STEPS [KEY=VALUE...]\n"
                          "       contact_study crumple DROPS SEED STEPS [KEY=VALUE...]\n");
