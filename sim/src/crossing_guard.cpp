@@ -215,30 +215,51 @@ std::array<int, 4> CrossingGuard::nodes(const EdgeEdge& pair) const {
   return {e[0], e[1], g[0], g[1]};
 }
 
+namespace {
+
+/// How a move of a pair along `direction` is shared: each node's weight (its inverse mass, 0 if
+/// the table forbids the move) and the sums that turn a relative move into node moves.
+struct PairShare {
+  std::array<double, 4> weight{};
+  double denominator = 0, largest = 0;
+};
+
+PairShare share_along(const Impact& hit, const std::array<int, 4>& pair_nodes, const Vector3d& direction,
+                      const std::vector<double>& inverse_mass, const TableSupport& table) {
+  PairShare share;
+  for (size_t k = 0; k < 4; ++k) {
+    const size_t i = size_t(pair_nodes[k]);
+    share.weight[k] = table.weight(i, inverse_mass, hit.weights[k] >= 0 ? direction : Vector3d(-direction));
+    share.denominator += hit.weights[k] * hit.weights[k] * share.weight[k];
+    share.largest = std::max(share.largest, std::abs(hit.weights[k]) * share.weight[k]);
+  }
+  return share;
+}
+
+/// Changes the pair's relative position Σ w_k x_k by `distance` along `direction`, each node's
+/// move capped at that distance (a face vertex of small weight would otherwise be flung).
+void move_pair(const Impact& hit, const std::array<int, 4>& pair_nodes, const PairShare& share,
+               const Vector3d& direction, double distance, std::vector<Vector3d>& x) {
+  const double scale = distance / share.denominator * std::min(1.0, share.denominator / share.largest);
+  for (size_t k = 0; k < 4; ++k) x[size_t(pair_nodes[k])] += (hit.weights[k] * share.weight[k] * scale) * direction;
+}
+
+}  // namespace
+
 // An inelastic impact as a position correction (Bridson et al. 2002, §7.1): the end-of-step
 // relative position along the impact normal is raised to the separation, shared by the nodes
-// in proportion to their weights and inverse masses, each move capped at the correction (a
-// face vertex of small weight would otherwise be flung). False if no node of the pair may move.
+// in proportion to their weights and inverse masses (move_pair). False if no node of the pair
+// may move.
 bool CrossingGuard::push_apart(const Impact& hit, const std::array<int, 4>& pair_nodes, std::vector<Vector3d>& x,
                                const std::vector<Vector3d>& x_start, const std::vector<double>& inverse_mass,
                                const TableSupport& table) {
-  double separation = 0, denominator = 0, largest = 0;
-  std::array<double, 4> weight{};
-  for (size_t k = 0; k < 4; ++k) {
-    const size_t i = size_t(pair_nodes[k]);
-    weight[k] = table.weight(i, inverse_mass, hit.weights[k] >= 0 ? hit.normal : Vector3d(-hit.normal));
-    separation += hit.weights[k] * x[i].dot(hit.normal);
-    denominator += hit.weights[k] * hit.weights[k] * weight[k];
-    largest = std::max(largest, std::abs(hit.weights[k]) * weight[k]);
-  }
-  if (denominator <= 0) return false;
+  const PairShare share = share_along(hit, pair_nodes, hit.normal, inverse_mass, table);
+  if (share.denominator <= 0) return false;
+  double separation = 0;
+  for (size_t k = 0; k < 4; ++k) separation += hit.weights[k] * x[size_t(pair_nodes[k])].dot(hit.normal);
   const double correction = separation_ - separation;
   if (correction <= 0) return true;
-  const double scale = correction / denominator * std::min(1.0, denominator / largest);
-  for (size_t k = 0; k < 4; ++k) {
-    const size_t i = size_t(pair_nodes[k]);
-    x[i] += (hit.weights[k] * weight[k] * scale) * hit.normal;
-  }
+  move_pair(hit, pair_nodes, share, hit.normal, correction, x);
   if (friction_ > 0) apply_friction(hit, pair_nodes, correction, x, x_start, inverse_mass, table);
   return true;
 }
@@ -260,18 +281,9 @@ void CrossingGuard::apply_friction(const Impact& hit, const std::array<int, 4>& 
   const double length = slide.norm();
   if (length < 1e-12) return;
   const Vector3d against = -slide / length;  // moving the first primitive along it shortens the slide
-  double denominator = 0, largest = 0;
-  std::array<double, 4> weight{};
-  for (size_t k = 0; k < 4; ++k) {
-    const size_t i = size_t(pair_nodes[k]);
-    weight[k] = table.weight(i, inverse_mass, hit.weights[k] >= 0 ? against : Vector3d(-against));
-    denominator += hit.weights[k] * hit.weights[k] * weight[k];
-    largest = std::max(largest, std::abs(hit.weights[k]) * weight[k]);
-  }
-  if (denominator <= 0) return;
-  const double shortening = std::min(length, friction_ * normal_correction);
-  const double scale = shortening / denominator * std::min(1.0, denominator / largest);
-  for (size_t k = 0; k < 4; ++k) x[size_t(pair_nodes[k])] += (hit.weights[k] * weight[k] * scale) * against;
+  const PairShare share = share_along(hit, pair_nodes, against, inverse_mass, table);
+  if (share.denominator <= 0) return;
+  move_pair(hit, pair_nodes, share, against, std::min(length, friction_ * normal_correction), x);
 }
 
 // True if the pairs of the last broad phase still hold every pair that could touch this step:
