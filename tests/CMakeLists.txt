@@ -15,11 +15,13 @@ function(clothloop_test name)
     CLOTHLOOP_EXE="$<TARGET_FILE:clothloop>"
     SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
-  # A test counts as skipped only when it says so with the marker CLOTHLOOP_TEST_SKIPPED
-  # (GTEST_SKIP() << "CLOTHLOOP_TEST_SKIPPED: why"): CMake's default skip pattern, gtest's
-  # "[  SKIPPED ]", also matches the tests of a fixture whose SetUpTestSuite failed, and would
-  # report that failure as a skip.
-  set(properties TIMEOUT 600 SKIP_REGULAR_EXPRESSION CLOTHLOOP_TEST_SKIPPED)
+  # gtest_discover_tests gives every test the skip pattern "[  SKIPPED ]" (CMake 3.25), and a
+  # SKIP_REGULAR_EXPRESSION given here is added to it, not put in its place. gtest prints that
+  # pattern for every test of a fixture whose SetUpTestSuite failed, so ctest would count such a
+  # failure as a skip: fixtures do no ASSERT in SetUpTestSuite, they keep the failure and ASSERT
+  # in SetUp (tests/app/episode_test.cpp). A test that skips says why with GTEST_SKIP() <<
+  # "CLOTHLOOP_TEST_SKIPPED: why", which scripts/test.sh looks for.
+  set(properties TIMEOUT 600)
   if(T_LABELS)
     list(APPEND properties LABELS "${T_LABELS}")
   endif()

@@ -189,8 +189,11 @@ class KilledRuns : public ::testing::Test {
     write_text(suite() / "scene.yaml", kTinyScene);
     const auto crumpled = run_clothloop("crumple --scene " + scene() + " --drops 1 --seed 1 --out " +
                                         (suite() / "exp1.ply").string());
-    ASSERT_EQ(crumpled.exit_code, 0) << crumpled.output;
+    setup_failure_ = new std::string(crumpled.exit_code == 0 ? "" : "crumple failed:\n" + crumpled.output);
   }
+  // A failed set-up fails every test of the fixture. An ASSERT in SetUpTestSuite would not: gtest
+  // then reports the tests as "[  SKIPPED ]", which ctest counts as skipped (tests/CMakeLists.txt).
+  void SetUp() override { ASSERT_TRUE(setup_failure_->empty()) << *setup_failure_; }
   static fs::path suite() { return *dir_ / "suite"; }
   static std::string scene() { return (suite() / "scene.yaml").string(); }
   static std::vector<std::string> flatten_args(const fs::path& out) {
@@ -207,8 +210,10 @@ class KilledRuns : public ::testing::Test {
     return line;
   }
   static fs::path* dir_;
+  static std::string* setup_failure_;
 };
 fs::path* KilledRuns::dir_ = nullptr;
+std::string* KilledRuns::setup_failure_ = nullptr;
 
 TEST_F(KilledRuns, FlattenKilledAtEachStageResumesToTheSameEpisode) {
   const auto whole = *dir_ / "flatten_whole";

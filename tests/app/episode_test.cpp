@@ -45,15 +45,23 @@ class SmallClothEpisode : public ::testing::Test {
     write_text(*dir_ / "small.yaml", kSmallScene);
     // Seed 6: a crumple that leaves the small cloth at about 10 % normalised flatness (seed 5
     // left it nearly flat once the crossing guard changed the drops; the tests need a crumple).
-    ASSERT_EQ(run_clothloop("crumple --scene " + scene() + " --drops 2 --seed 6 --out " + state()).exit_code, 0);
+    // No ASSERT here: see SetUp.
+    setup_failure_ = new std::string;
+    const auto crumpled = run_clothloop("crumple --scene " + scene() + " --drops 2 --seed 6 --out " + state());
+    if (crumpled.exit_code != 0) *setup_failure_ = "crumple failed:\n" + crumpled.output;
     const auto calibrated = run_clothloop("calibrate --scene " + scene() + " --drops 4");
-    ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;
+    if (setup_failure_->empty() && calibrated.exit_code != 0) *setup_failure_ = "calibrate failed:\n" + calibrated.output;
   }
+  // A failed set-up fails every test of the fixture. An ASSERT in SetUpTestSuite would not: gtest
+  // then reports the tests as "[  SKIPPED ]", which ctest counts as skipped (tests/CMakeLists.txt).
+  void SetUp() override { ASSERT_TRUE(setup_failure_->empty()) << *setup_failure_; }
   static std::string scene() { return (*dir_ / "small.yaml").string(); }
   static std::string state() { return (*dir_ / "crumpled.ply").string(); }
   static std::filesystem::path* dir_;
+  static std::string* setup_failure_;
 };
 std::filesystem::path* SmallClothEpisode::dir_ = nullptr;
+std::string* SmallClothEpisode::setup_failure_ = nullptr;
 
 TEST_F(SmallClothEpisode, EightGeometryIterationsFlattenTheClothAndBeatDoingNothing) {
   const auto out = *dir_ / "geometry";
