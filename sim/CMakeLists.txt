@@ -16,6 +16,7 @@ add_library(clothloop_sim
   src/mesh_checks.cpp
   src/physical_checks.cpp
   src/simulation_checks.cpp
+  src/shear.cpp
   src/simulator.cpp
   src/spatial_hash.cpp
   src/state_io.cpp

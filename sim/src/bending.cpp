@@ -150,15 +150,15 @@ ImplicitBending::ImplicitBending(Eigen::SparseMatrix<double> Q, std::vector<doub
                                  double rayleigh_beta, double dt)
     : Q_(std::move(Q)), masses_(std::move(masses)), rigidity_(rigidity), beta_(rayleigh_beta), dt_(dt) {}
 
-/// A = M + weight G Q on the free nodes, identity on the kinematic ones; the free–kinematic
+/// A = M + weight K on the free nodes, identity on the kinematic ones; the free–kinematic
 /// block goes to the right-hand side through `coupling`.
-bool ImplicitBending::System::factorise(const Eigen::SparseMatrix<double>& Q, const std::vector<double>& masses,
-                                        const std::vector<char>& kinematic, double weight) {
+bool ImplicitSystem::factorise(const Eigen::SparseMatrix<double>& K, const std::vector<double>& masses,
+                               const std::vector<char>& kinematic, double weight) {
   const int n = int(masses.size());
   Triplets a, c;
   for (int i = 0; i < n; ++i) a.emplace_back(i, i, kinematic[size_t(i)] ? 1.0 : masses[size_t(i)]);
-  for (int col = 0; col < Q.outerSize(); ++col)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(Q, col); it; ++it) {
+  for (int col = 0; col < K.outerSize(); ++col)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(K, col); it; ++it) {
       const bool row_free = !kinematic[size_t(it.row())], col_free = !kinematic[size_t(col)];
       if (row_free && col_free) a.emplace_back(int(it.row()), col, weight * it.value());
       else if (row_free) c.emplace_back(int(it.row()), col, weight * it.value());
@@ -171,50 +171,64 @@ bool ImplicitBending::System::factorise(const Eigen::SparseMatrix<double>& Q, co
   return solver.info() == Eigen::Success;
 }
 
-void ImplicitBending::factorise(const std::vector<double>& inverse_mass) {
+/// Solves one coordinate: A v' = rhs − coupling · (kinematic velocities), into v (free nodes).
+void ImplicitSystem::solve(Eigen::VectorXd& rhs, int d, std::vector<Vector3d>& v, const std::vector<char>& kinematic) {
+  const size_t n = v.size();
+  kinematic_v.resize(Eigen::Index(n));
+  for (size_t i = 0; i < n; ++i) {
+    kinematic_v[Eigen::Index(i)] = kinematic[i] ? v[i][d] : 0.0;
+    if (kinematic[i]) rhs[Eigen::Index(i)] = v[i][d];
+  }
+  rhs -= coupling * kinematic_v;
+  solution = solver.solve(rhs);
+  for (size_t i = 0; i < n; ++i)
+    if (!kinematic[i]) v[i][d] = solution[Eigen::Index(i)];
+}
+
+bool same_kinematic_set(const std::vector<char>& kinematic, const std::vector<double>& inverse_mass) {
+  if (kinematic.size() != inverse_mass.size()) return false;
+  for (size_t i = 0; i < kinematic.size(); ++i)
+    if (bool(kinematic[i]) != (inverse_mass[i] == 0)) return false;
+  return true;
+}
+
+/// Factorises both matrices when the kinematic set changed; false if they cannot be solved.
+bool ImplicitBending::prepare(const std::vector<double>& inverse_mass) {
+  if (!active()) return false;
+  if (factorised_ && same_kinematic_set(kinematic_, inverse_mass)) return true;
   const size_t n = masses_.size();
   kinematic_.resize(n);
   for (size_t i = 0; i < n; ++i) kinematic_[i] = inverse_mass[i] == 0;
+  // Q is semi-definite and M positive: only a NaN mass fails here
   factorised_ = elastic_.factorise(Q_, masses_, kinematic_, dt_ * dt_ * rigidity_) &&
                 (beta_ <= 0 || damping_.factorise(Q_, masses_, kinematic_, dt_ * beta_ * rigidity_));
-}
-
-/// Solves one coordinate: A v' = rhs − coupling · (kinematic velocities), into v (free nodes).
-void ImplicitBending::solve(System& system, int d, std::vector<Vector3d>& v) {
-  const size_t n = masses_.size();
-  for (size_t i = 0; i < n; ++i) {
-    kinematic_v_[Eigen::Index(i)] = kinematic_[i] ? v[i][d] : 0.0;
-    if (kinematic_[i]) rhs_[Eigen::Index(i)] = v[i][d];
-  }
-  rhs_ -= system.coupling * kinematic_v_;
-  solution_ = system.solver.solve(rhs_);
-  for (size_t i = 0; i < n; ++i)
-    if (!kinematic_[i]) v[i][d] = solution_[Eigen::Index(i)];
+  return factorised_;
 }
 
 // Two backward-Euler solves (bending.h): the Rayleigh damping on the velocity the step starts
 // with, (M + dt β G Q) v₁ = M v, then the elastic force, (M + dt² G Q) v' = M v₁ − dt G Q x.
 // A rest state has v = 0, so the damping leaves it alone and only dt² caps the stiffness the
 // links and contacts see.
-void ImplicitBending::apply(const std::vector<Vector3d>& x, std::vector<Vector3d>& v,
-                            const std::vector<double>& inverse_mass) {
-  if (!active()) return;
+void ImplicitBending::damp(std::vector<Vector3d>& v, const std::vector<double>& inverse_mass) {
+  if (beta_ <= 0 || !prepare(inverse_mass)) return;
   const size_t n = masses_.size();
-  bool same = factorised_;
-  for (size_t i = 0; same && i < n; ++i) same = kinematic_[i] == (inverse_mass[i] == 0);
-  if (!same) factorise(inverse_mass);
-  if (!factorised_) return;  // Q is semi-definite and M positive: only a NaN mass gets here
+  rhs_.resize(Eigen::Index(n));
+  for (int d = 0; d < 3; ++d) {
+    for (size_t i = 0; i < n; ++i) rhs_[Eigen::Index(i)] = masses_[i] * v[i][d];
+    damping_.solve(rhs_, d, v, kinematic_);
+  }
+}
+
+void ImplicitBending::push(const std::vector<Vector3d>& x, std::vector<Vector3d>& v,
+                           const std::vector<double>& inverse_mass) {
+  if (!prepare(inverse_mass)) return;
+  const size_t n = masses_.size();
   multiply(Q_, x, qx_);
   rhs_.resize(Eigen::Index(n));
-  kinematic_v_.resize(Eigen::Index(n));
   for (int d = 0; d < 3; ++d) {
-    if (beta_ > 0) {
-      for (size_t i = 0; i < n; ++i) rhs_[Eigen::Index(i)] = masses_[i] * v[i][d];
-      solve(damping_, d, v);
-    }
     for (size_t i = 0; i < n; ++i)
       rhs_[Eigen::Index(i)] = masses_[i] * v[i][d] - dt_ * rigidity_ * qx_[i][d];
-    solve(elastic_, d, v);
+    elastic_.solve(rhs_, d, v, kinematic_);
   }
 }
 

@@ -48,6 +48,27 @@ Eigen::SparseMatrix<double> bending_matrix_of(const ClothState& state);
 void multiply(const Eigen::SparseMatrix<double>& Q, const std::vector<Eigen::Vector3d>& x,
               std::vector<Eigen::Vector3d>& y);
 
+/// One backward-Euler matrix A = M + weight·K for a constant stiffness K (n × n, 1/m² or N/m per
+/// coordinate, the same for x, y and z) and lumped masses M (kg): rows of kinematic nodes
+/// (inverse mass 0: held or pinned) are the identity, so they keep their given velocity, and
+/// their columns go to the right-hand side through `coupling`. Factorised once (sparse LDLᵀ)
+/// and reused for every step with the same kinematic set; bending (below) and the Bullet
+/// backend's shear (shear.h) both integrate through it.
+struct ImplicitSystem {
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
+  Eigen::SparseMatrix<double> coupling;  // weight·K, free rows, kinematic columns
+  Eigen::VectorXd kinematic_v, solution;  // scratch
+
+  bool factorise(const Eigen::SparseMatrix<double>& K, const std::vector<double>& masses,
+                 const std::vector<char>& kinematic, double weight);
+  /// Solves coordinate `d`: A v' = rhs on the free rows (rhs in kg·m/s, overwritten), v' = v on
+  /// the kinematic ones; writes the free nodes' v'[d] into `v`.
+  void solve(Eigen::VectorXd& rhs, int d, std::vector<Eigen::Vector3d>& v, const std::vector<char>& kinematic);
+};
+
+/// Whether `kinematic` (1 = inverse mass 0) still describes `inverse_mass`.
+bool same_kinematic_set(const std::vector<char>& kinematic, const std::vector<double>& inverse_mass);
+
 /// Backward Euler for bending and its Rayleigh damping alone, for a solver that integrates the
 /// rest of the cloth itself (the Bullet backend), in two solves per step:
 ///   (M + dt β G Q) v₁ = M v                 (the damping, on the velocity the step starts with)
@@ -72,27 +93,29 @@ class ImplicitBending {
   bool active() const { return rigidity_ > 0; }
   /// Replaces the free velocities in `v` with v' (positions `x` at the start of the step).
   void apply(const std::vector<Eigen::Vector3d>& x, std::vector<Eigen::Vector3d>& v,
-             const std::vector<double>& inverse_mass);
+             const std::vector<double>& inverse_mass) {
+    damp(v, inverse_mass);
+    push(x, v, inverse_mass);
+  }
+  /// The two solves of apply() one by one: the damping, v → v₁ ...
+  void damp(std::vector<Eigen::Vector3d>& v, const std::vector<double>& inverse_mass);
+  /// ... and the elastic force, v₁ → v'. A force known at the start of the step but not part
+  /// of the start velocity (an applied force) belongs in between: the damping of a rest state
+  /// must see zero, or it takes part of that force away (tests/sim/shear_test.cpp).
+  void push(const std::vector<Eigen::Vector3d>& x, std::vector<Eigen::Vector3d>& v,
+            const std::vector<double>& inverse_mass);
 
  private:
-  /// One backward-Euler matrix M + weight·G·Q for the current kinematic set.
-  struct System {
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
-    Eigen::SparseMatrix<double> coupling;  // weight·G·Q, free rows, kinematic columns
-    bool factorise(const Eigen::SparseMatrix<double>& Q, const std::vector<double>& masses,
-                   const std::vector<char>& kinematic, double weight);
-  };
-  void factorise(const std::vector<double>& inverse_mass);
-  void solve(System& system, int coordinate, std::vector<Eigen::Vector3d>& v);
+  bool prepare(const std::vector<double>& inverse_mass);
 
   Eigen::SparseMatrix<double> Q_;
   std::vector<double> masses_;
   double rigidity_, beta_, dt_;
   std::vector<char> kinematic_;  // the set the factorisations belong to
   bool factorised_ = false;
-  System elastic_, damping_;     // weights dt² and dt β
+  ImplicitSystem elastic_, damping_;  // weights dt² G and dt β G
   std::vector<Eigen::Vector3d> qx_;
-  Eigen::VectorXd rhs_, solution_, kinematic_v_;
+  Eigen::VectorXd rhs_;
 };
 
 }  // namespace clothloop::sim_detail

@@ -17,6 +17,7 @@
 #include "clothloop/core/table.h"
 #include "cloth_links.h"
 #include "contact_layer.h"
+#include "shear.h"
 #include "simulation_checks.h"
 
 namespace clothloop::sim_detail {
@@ -71,6 +72,8 @@ class BulletClothSimulator final : public ClothSimulator {
   std::vector<double> inverse_mass_;
   std::vector<char> exempt_;  // nodes released from self-collision this step
   std::unique_ptr<ImplicitBending> bending_;
+  std::unique_ptr<ImplicitShear> shear_;
+  std::vector<Eigen::Vector3d> external_;  // N per node, for the next step (apply_force)
   double air_drag_;
 
   std::unique_ptr<btSoftBodyRigidBodyCollisionConfiguration> collision_config_;
@@ -149,8 +152,10 @@ void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& ini
   };
   btSoftBody::Material* structural = cloth_->m_materials[0];
   structural->m_kLST = scene.cloth.stretch.value_or(stiffness(LinkKind::kStructural));
+  // Shear is the fabric's S as an implicit force (shear.h), not Bullet's position-based links,
+  // which kept every cell a rigid square; the expert `cloth.shear` (a kLST) brings those back.
   btSoftBody::Material* shear = cloth_->appendMaterial();
-  shear->m_kLST = scene.cloth.shear.value_or(stiffness(LinkKind::kShear));
+  shear->m_kLST = scene.cloth.shear.value_or(0.0);
   btSoftBody::Material* bending = cloth_->appendMaterial();
   bending->m_kLST = scene.cloth.bend;
   for (const Link& link : links_) {
@@ -186,6 +191,10 @@ void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& ini
   bending_ = std::make_unique<ImplicitBending>(bending_matrix_of(initial),
                                                initial.masses, fabric.bending_rigidity,
                                                fabric.internal_damping, dt_);
+  shear_ = std::make_unique<ImplicitShear>(links_, initial.masses,
+                                           scene.cloth.shear ? 0.0 : membrane_spring_constant(LinkKind::kShear, fabric),
+                                           fabric.internal_damping, dt_);
+  external_.assign(n, Eigen::Vector3d::Zero());
 
   x_.resize(n);
   x_start_.resize(n);
@@ -201,11 +210,28 @@ void BulletClothSimulator::step() {
   // Held nodes are kinematic (inverse mass 0): Bullet moves them by v·dt and nothing else.
   const btVector3 held_velocity = to_bt(held_displacement_ / dt_);
   for (int i : held_) nodes[i].m_v = held_velocity;
-  // What Bullet's soft body lacks: the fabric's bending (implicit, bending.h) and air drag act
-  // on the velocities; Bullet then adds gravity, moves the nodes and solves the links.
+  // What Bullet's soft body lacks acts on the velocities: air drag, the fabric's shear and
+  // bending (implicit, shear.h and bending.h) and applied forces; Bullet then adds gravity,
+  // moves the nodes and solves the structural links. Order: the damping solves on the velocity
+  // the step starts with (zero at rest, so they leave a rest state alone), then the applied
+  // forces, then the elastic solves, as on the mass-spring backend, where applied forces are
+  // part of the implicit solve. Applied after the elastic solves (Bullet's addForce, before),
+  // a force on a few nodes would balance the solves' smoothed response M (M + dt² S L)⁻¹ f at
+  // rest instead of the force f itself; applied before the damping, the damping took part of
+  // it. Shear last: its prediction y = x + dt v then includes the bending's velocity, which it
+  // passes on where that keeps the diagonals' lengths and resists where it would stretch them.
+  // The other order (the bending's matrix smoothing the shear's velocity) converged worse with
+  // the mesh: drape DC 0.759 / 0.656 / 0.621 at 20² / 30² / 40² against 0.781 / 0.720 / 0.702.
   for (int i = 0; i < n; ++i) v_[size_t(i)] = from_bt(nodes[i].m_v);
   apply_air_drag(x_start_, topology_.mesh.faces, inverse_mass_, air_drag_, dt_, v_);
-  bending_->apply(x_start_, v_, inverse_mass_);
+  shear_->damp(x_start_, v_, inverse_mass_);
+  bending_->damp(v_, inverse_mass_);
+  for (int i = 0; i < n; ++i) {
+    v_[size_t(i)] += dt_ * inverse_mass_[size_t(i)] * external_[size_t(i)];
+    external_[size_t(i)].setZero();
+  }
+  bending_->push(x_start_, v_, inverse_mass_);
+  shear_->push(x_start_, v_, inverse_mass_);
   for (int i = 0; i < n; ++i) nodes[i].m_v = to_bt(v_[size_t(i)]);
 
   world_->stepSimulation(dt_, 0, dt_);
@@ -286,8 +312,8 @@ void BulletClothSimulator::release() {
 
 void BulletClothSimulator::apply_force(const std::vector<int>& nodes, const Eigen::Vector3d& force) {
   if (nodes.empty()) return;
-  const btVector3 share = to_bt(force / double(nodes.size()));
-  for (int i : nodes) cloth_->addForce(share, i);
+  const Eigen::Vector3d share = force / double(nodes.size());
+  for (int i : nodes) external_.at(size_t(i)) += share;  // held nodes ignore it: they are kinematic
 }
 
 }  // namespace

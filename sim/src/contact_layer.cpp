@@ -209,10 +209,17 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
   }
 }
 
+// Structural links only: projected exactly with the structural ones, the shear links kept every
+// cell a rigid square (all six distances between its four nodes fixed), so a corner flap could
+// only curve doubly by straining links, whatever the shear stiffness (docs/simulation.md "Shear
+// as an implicit force"). The rim keeps both kinds out of the table.
 void ContactLayer::set_table_link_rounds(const std::vector<Link>& links, int rounds) {
   round_links_.clear();
-  for (const Link& link : links)
-    if (link.kind != LinkKind::kBending) round_links_.push_back(link);
+  rim_links_.clear();
+  for (const Link& link : links) {
+    if (link.kind == LinkKind::kStructural) round_links_.push_back(link);
+    if (link.kind != LinkKind::kBending) rim_links_.push_back(link);
+  }
   link_rounds_ = rounds;
   projection_.reset();
 }
@@ -237,11 +244,10 @@ bool ContactLayer::run_stretch_solve(ParticleView& p, double dt, double toleranc
   if (!projection_) {
     std::vector<Link> structural;
     projection_links_.clear();
-    for (size_t i = 0; i < round_links_.size(); ++i)
-      if (round_links_[i].kind == LinkKind::kStructural) {
-        structural.push_back(round_links_[i]);
-        projection_links_.push_back(int(i));
-      }
+    for (size_t i = 0; i < round_links_.size(); ++i) {
+      structural.push_back(round_links_[i]);
+      projection_links_.push_back(int(i));
+    }
     projection_ = std::make_unique<FastProjection>(std::move(structural), p.x.size());
     projection_->set_damping(kStretchDamping);
   }
@@ -260,8 +266,8 @@ bool ContactLayer::run_stretch_solve(ParticleView& p, double dt, double toleranc
   return ran;
 }
 
-// One Gauss–Seidel pass of exact distance projections (stiffness 1) over the structural and
-// shear links, weighted by inverse mass (Müller et al. 2007, position-based dynamics, §3.3).
+// One Gauss–Seidel pass of exact distance projections (stiffness 1) over the structural links,
+// weighted by inverse mass (Müller et al. 2007, position-based dynamics, §3.3).
 void ContactLayer::project_links(ParticleView& p, const std::vector<double>& weight) {
   for (const Link& link : round_links_) {
     const size_t a = size_t(link.a), b = size_t(link.b);
@@ -623,7 +629,7 @@ void ContactLayer::resolve_rim_contact(ParticleView& p) {
   const double r = params_.node_radius;
   const Vector3d hi(params_.table_half_size[0], params_.table_half_size[1], 0.0);
   const Vector3d lo(-hi.x(), -hi.y(), -params_.table_thickness);
-  for (const Link& link : round_links_) {
+  for (const Link& link : rim_links_) {
     const size_t a = size_t(link.a), b = size_t(link.b);
     const double wa = p.inverse_mass[a], wb = p.inverse_mass[b];
     if (wa + wb == 0) continue;

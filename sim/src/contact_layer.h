@@ -151,7 +151,7 @@ class ContactLayer {
   void positions_replaced() { guard_.positions_replaced(); }
 
   /// While the cloth touches the table at its edge (part of it may hang over), alternates
-  /// `rounds` passes over the structural and shear `links` (distance projections) with the
+  /// `rounds` passes over the structural `links` (distance projections) with the
   /// table contact after the backend's own solve. The links then pull the nodes at the edge
   /// several times per step, as a stiff cloth would; with one contact pass after the solver,
   /// friction at the edge holds the hanging part against a drag and the links tear (the
@@ -219,7 +219,8 @@ class ContactLayer {
   std::vector<Pair> pairs_;
   std::vector<int> seen_face_;
   std::vector<char> touched_, on_table_;
-  std::vector<Link> round_links_;
+  std::vector<Link> round_links_;  // structural: the edge rounds and the stretch solve
+  std::vector<Link> rim_links_;    // structural and shear: kept out of the table at its rim
   int link_rounds_ = 0;
   std::unique_ptr<FastProjection> projection_;
   std::vector<int> projection_links_;  // the projection's links, as indices into round_links_

@@ -74,6 +74,16 @@ TEST(Drape, CottonOnBulletAgreesWithinTenPercentAtFortyAndSixtyNodes) {
   EXPECT_NEAR(coarse.coefficient, fine.coefficient, 0.1 * fine.coefficient);
 }
 
+TEST(Drape, CottonOnBulletAgreesWithinTenPercentAtThirtyAndFortyNodes) {
+  // Issue 11. With Bullet's position-based shear links every cell was a rigid square and the
+  // coarser mesh draped stiffer: DC 0.680 / 0.616 (10.4 %). With the shear an implicit force
+  // of the fabric's S (sim/src/shear.h) and the edge rounds on structural links: 0.720 / 0.702.
+  const DrapeResult coarse = drape("cotton", 30), fine = drape("cotton", 40);
+  EXPECT_TRUE(coarse.settled);
+  EXPECT_TRUE(fine.settled);
+  EXPECT_NEAR(coarse.coefficient, fine.coefficient, 0.1 * fine.coefficient);
+}
+
 TEST(Drape, CottonDrapesAlikeOnBothBackendsAtFortyNodes) {
   // Issue 11: the same material on both solvers. At 40² Bullet 0.62, mass-spring 0.64 (with the
   // bending's damping in its elastic solve Bullet read 0.545, 15 % below).
