@@ -23,8 +23,12 @@ TEST(SelfCollision, ClothFoldedInHalfSettlesAsTwoSeparateLayers) {
   EXPECT_TRUE(intersections.empty()) << intersections.size() << " intersecting pairs of triangles";
 
   // Where the layers overlap (away from the crease) every upper node lies above the lower node
-  // nearest below it, and rests on it (not floating, not squashed into it).
-  const FoldLayers layers = measure_fold_layers(s, 0.005, scene.cloth.thickness);
+  // nearest below it, and rests on it (not floating, not squashed into it). "Away" is beyond the
+  // loop the fold opens into: the default cotton (bending length 25 mm) rises 32 mm over the
+  // crease and touches down about 90 mm from it at dt 1/240 (47 mm high at 1/960), so the nodes
+  // compared are those beyond the crease of a 30 mm radius. With Bullet's rigid shear links the
+  // loop was small enough for the 5 mm crease of folded_cloth.
+  const FoldLayers layers = measure_fold_layers(s, 0.03, scene.cloth.thickness);
   EXPECT_GT(layers.min_gap, 0.5 * scene.cloth.thickness);
   EXPECT_LT(layers.max_gap, 0.006);
   EXPECT_GT(layers.compared_nodes, layers.upper_nodes / 2);
