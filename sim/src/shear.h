@@ -22,6 +22,11 @@
 //  - a rest state (v = 0) is where f = −∇E(x), the springs' exact force, balances the others,
 //    whatever the number of iterations (no iteration count in the equilibrium, unlike
 //    Bullet's kLST).
+// What it does not remove: Bullet's structural links and the contact layer correct positions
+// after this solve, so at rest they balance M (M + dt² k L)⁻¹ f, a smoothed f; next to held
+// nodes and loaded edges the cloth shears more than S says at large steps (a patch under its
+// own weight: 17–32 % at dt 1/240, within 5 % at 1/1920; docs/simulation.md "Shear as an
+// implicit force").
 //
 // Damping: Rayleigh on the springs' stiffness along each link, −β k d̂ d̂ᵀ (v_a − v_b), which
 // leaves rigid motion and bending alone. Implicit with the same constant matrix, one
