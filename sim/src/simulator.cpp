@@ -216,7 +216,7 @@ void execute_drag(ClothSimulator& sim, const GripperParams& gripper, double thic
 }
 
 std::vector<SettleResult> crumple(ClothSimulator& sim, const Scene& scene, int drops, std::uint64_t seed,
-             const StepObserver& observer) {
+                                  const StepObserver& observer, const StepObserver& after_drop) {
   std::mt19937_64 rng(seed);
   const CrumpleParams& p = scene.crumple;
   std::vector<SettleResult> settling;
@@ -241,6 +241,7 @@ std::vector<SettleResult> crumple(ClothSimulator& sim, const Scene& scene, int d
     run_for(sim, 0.3, observer);  // let the hanging cloth swing out before the drop
     sim.release();
     settling.push_back(settle(sim, scene.sim, observer));
+    if (after_drop) after_drop(sim);
   }
   return settling;
 }

@@ -3,7 +3,11 @@
 // the sensor noise or table pose.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
+#include <sstream>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "app/calibration_io.h"
@@ -72,6 +76,38 @@ TEST(CalibrationConsistency, AFlatClothReadsFlatUnderKinectNoise) {
 
 TEST(CalibrationConsistency, AFlatClothReadsFlatOnATiltedTable) {
   expect_consistent(calibrate_then_observe_flat(scratch_dir(), "table: {tilt_deg: 10}\n"));
+}
+
+// The crumpled end of each range is the most crumpled reading over the states after every drop,
+// not the last state's: one drop can land the cloth nearly flat again (with seed 3 the small
+// cloth's fourth drop does, and its last state read as flat as the flat cloth).
+TEST(CalibrationRanges, TheCrumpledEndIsTheMostCrumpledReadingOverAllDrops) {
+  const auto dir = scratch_dir();
+  const auto scene = (dir / "scene.yaml").string();
+  std::string keys = kSmallCloth;
+  keys.replace(keys.find("seed: 5"), 7, "seed: 3");
+  write_text(scene, keys);
+  const auto calibrated = run_clothloop("calibrate --scene " + scene + " --drops 4 --out " + (dir / "c.json").string());
+  ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;
+  // The readings after each drop, from the log lines "after grasp-and-drop K: global G, ...".
+  std::vector<double> global, coverage;
+  std::istringstream lines(calibrated.output);
+  for (std::string line; std::getline(lines, line);) {
+    const size_t at = line.find("after grasp-and-drop ");
+    if (at == std::string::npos) continue;
+    int drop = 0;
+    double g = 0, l = 0, c = 0;
+    ASSERT_EQ(std::sscanf(line.c_str() + at, "after grasp-and-drop %d: global %lf, local %lf, coverage %lf", &drop, &g,
+                          &l, &c), 4) << line;
+    global.push_back(g), coverage.push_back(c);
+  }
+  ASSERT_EQ(global.size(), 4u) << calibrated.output;
+  const double most_global = *std::max_element(global.begin(), global.end());
+  const double least_coverage = *std::min_element(coverage.begin(), coverage.end());
+  ASSERT_LT(global.back(), most_global) << "this seed's last drop is its most crumpled: pick one where it is not";
+  const auto c = nlohmann::json::parse(testing::read_bytes(dir / "c.json"));
+  EXPECT_NEAR(c["global"]["max"].get<double>(), most_global, 5e-5) << c;  // the log prints 4 decimals
+  EXPECT_NEAR(c["coverage"]["max"].get<double>(), least_coverage, 5e-5) << c;
 }
 
 TEST(CalibrationRanges, AnIndexThatReadsTheSameFlatAndCrumpledIsRefusedByName) {

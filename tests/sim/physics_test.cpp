@@ -88,9 +88,16 @@ TEST(Drag, CornerDraggedTenCentimetresAlongXEndsAtTheTarget) {
   execute_drag(*sim, scene.gripper, scene.cloth.thickness, start.mesh.positions[corner].head<2>(), 0.0,
                {0.10, 0}, watch);
   EXPECT_LT(worst_strain, 0.30);
+  // Released exactly at the target (the drag is kinematic) ...
+  EXPECT_LT((sim->state().mesh.positions[corner] - target).norm(), 1e-6);
   settle(*sim, scene.sim);
   const ClothState end = sim->state();
-  EXPECT_LT((end.mesh.positions[corner] - target).norm(), 0.01);
+  // ... and the cloth that was following it at the gripper's speed v slides on after the stop
+  // and carries the corner with it, no further than a body sliding at v on the table stops in,
+  // v² / (2 μ g) (16 mm for 0.5 m/s and μ 0.8; measured 13 mm with the shear stiffness of
+  // cotton at dt 1/240, 8–15 mm for S 30–300 N/m at dt 1/240 and 1/480).
+  const double v = scene.gripper.speed, mu = scene.table.friction;
+  EXPECT_LT((end.mesh.positions[corner] - target).norm(), v * v / (2 * mu * kG));
   EXPECT_LT(max_structural_strain(end), 0.05);
   // The far corner did not follow: the pull was local, friction held the rest.
   // The cloth followed its corner (it is nearly inextensible): the opposite corner moved along

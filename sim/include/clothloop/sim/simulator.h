@@ -85,8 +85,9 @@ void execute_drag(ClothSimulator& sim, const GripperParams& gripper, double thic
 
 /// Grasp-and-drop crumpling (paper §4): `drops` times pick a random node, lift it to a random
 /// height in crumple.lift_height, move it sideways by up to crumple.lateral, release and settle.
-/// Driven only by `seed`. Returns how each drop's settling ended.
+/// Driven only by `seed`. Returns how each drop's settling ended. `observer` sees every step,
+/// `after_drop` the settled cloth after each drop.
 std::vector<SettleResult> crumple(ClothSimulator& sim, const Scene& scene, int drops, std::uint64_t seed,
-             const StepObserver& observer = {});
+                                  const StepObserver& observer = {}, const StepObserver& after_drop = {});
 
 }  // namespace clothloop
