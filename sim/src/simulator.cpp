@@ -226,15 +226,13 @@ std::vector<SettleResult> crumple(ClothSimulator& sim, const Scene& scene, int d
     const double height = uniform(rng, p.lift_height[0], p.lift_height[1]);
     const double angle = uniform(rng, 0, 2 * M_PI), distance = uniform(rng, 0, p.lateral);
     const Eigen::Vector3d& start = state.mesh.positions[size_t(node)];
-    // The random move is made relative to the cloth's drift: it also carries the cloth's centre
-    // back over the table's centre (the origin of its top face). Without that, a run of drops
-    // random-walks the cloth off the table in 3-8 % of 3-drop crumples (docs/simulation.md
-    // "Crumpling"). For a cloth centred on the table it is the plain random move.
-    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-    for (const Eigen::Vector3d& x : state.mesh.positions) centre += x.head<2>();
-    centre /= double(state.size());
+    // The grasped node is carried over a random point within crumple.lateral of the table's
+    // centre (the origin of its top face), and the cloth hanging from it lands around there.
+    // Moving it by the random offset alone let runs of drops walk the cloth off the table (3-8 %
+    // of 3-drop crumples), and moving it by the offset minus the cloth's drift still dropped a
+    // cloth grasped at its border up to a half-diagonal out (docs/simulation.md "Crumpling").
     const Eigen::Vector2d carry =
-        Eigen::Vector2d(distance * std::cos(angle), distance * std::sin(angle)) - centre;
+        Eigen::Vector2d(distance * std::cos(angle), distance * std::sin(angle)) - start.head<2>();
     sim.grasp(nodes_to_grasp(state, start.head<2>(), scene.gripper.radius, scene.cloth.thickness));
     move_straight(sim, {0, 0, std::max(0.0, height - start.z())}, scene.gripper.speed, observer);
     move_straight(sim, {carry.x(), carry.y(), 0}, scene.gripper.speed, observer);

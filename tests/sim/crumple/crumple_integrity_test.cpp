@@ -33,11 +33,11 @@ TEST(CrumpleIntegrity, WithoutTheGuardCrumplesIntersect) {
   EXPECT_GT(crumple_and_inspect(scene, 3, 1).intersecting_triangle_pairs, 0);
 }
 
-// Each drop carries the cloth back over the table's centre (docs/simulation.md "Crumpling"): a
-// small cloth lying 0.4 m off centre, dropped once with no random move, lands around the centre
-// (within the 0.14 m from its grasped node to its middle), where a drop that only moved the
-// grasp by the random offset would leave it 0.26-0.54 m out. Before, runs of drops walked 3-8 %
-// of crumples off the table.
+// Each drop carries the grasped node over the table's centre (docs/simulation.md "Crumpling"):
+// a small cloth lying 0.4 m off centre, dropped once with no random move, lands around the
+// centre (within the 0.14 m from its grasped node to its middle), where a drop that only moved
+// the grasp by the random offset would leave it 0.26-0.54 m out. Before, runs of drops walked
+// 3-8 % of crumples off the table.
 TEST(Crumple, EachDropCarriesTheClothBackOverTheTable) {
   Scene scene = default_scene();
   scene.cloth.size = {0.2, 0.2};

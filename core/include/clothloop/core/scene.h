@@ -168,7 +168,7 @@ struct CameraParams {
 struct CrumpleParams {
   int drops = 3;                               ///< 1..20
   std::array<double, 2> lift_height{0.2, 0.4}; ///< m, uniform range
-  double lateral = 0.1;  ///< m: largest random horizontal move while lifted (plus the cloth's drift back to the table's centre)
+  double lateral = 0.1;  ///< m: the lifted node is carried over a random point at most this far from the table's centre
 };
 
 /// The flattening planner.
