@@ -57,7 +57,8 @@ TEST(RecordedEpisode, HoldsTheLogTheImagesAndTheStatesRowByRow) {
                       "camera: {width: 160, height: 120, fx: 131.25, fy: 131.25, distance: 0.5}\n"
                       "sim: {settle_max_time: 0.5}\nplanner: {max_iterations: 2}\n");
   const std::string scene = (dir / "scene.yaml").string(), state = (dir / "crumpled.ply").string();
-  ASSERT_EQ(run_clothloop("crumple --scene " + scene + " --drops 1 --seed 2 --out " + state).exit_code, 0);
+  // Seed 3: a crumple the planner pulls twice (seed 2's lands flat since the fabric's shear).
+  ASSERT_EQ(run_clothloop("crumple --scene " + scene + " --drops 1 --seed 3 --out " + state).exit_code, 0);
   const fs::path out = dir / "episode";
   const auto run = run_clothloop("flatten --scene " + scene + " --state " + state + " --record --images --out " +
                                  out.string());

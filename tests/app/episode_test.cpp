@@ -154,9 +154,10 @@ TEST_F(SmallClothEpisode, EveryIterationIsLoggedWithTheSchemaOfDesign) {
 
 TEST(RunCommand, WritesEveryPromisedFileAndADecodableVideo) {
   const auto dir = scratch_dir();
-  // Seed 4 crumples this cloth into wrinkles (a crumple can land flat: seed 5 does since the
-  // broad phases of session 7), so the run acts and its video holds more than the first frames.
-  write_text(dir / "small.yaml", "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0, seed: 4}\n"
+  // Seed 1 crumples this cloth into wrinkles that take more than one pull (a crumple can land
+  // flat or nearly: since the fabric's shear of session 10, seeds 2, 3, 4 and 7 leave at most one
+  // pull's work), so the run acts twice and its video holds more than the first frames.
+  write_text(dir / "small.yaml", "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0, seed: 1}\n"
                                  "crumple: {drops: 2, lift_height: [0.3, 0.4]}\nplanner: {max_iterations: 2}\n");
   const auto result = run_clothloop("run --scene " + (dir / "small.yaml").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(result.exit_code, 0) << result.output;

@@ -27,10 +27,12 @@ TEST(CrumpleIntegrity, MassSpringThreeDropsLeaveNoIntersectingTriangles) {
 }
 
 TEST(CrumpleIntegrity, WithoutTheGuardCrumplesIntersect) {
-  // The guard is what keeps them clean: without it the same crumple intersects.
+  // The guard is what keeps them clean: without it the same crumple intersects. Seed 2: since
+  // the fabric's shear (session 10) seed 1's crumple without the guard does not fold onto itself
+  // (seeds 1-4: 0, 147, 0 and 93 intersecting pairs).
   Scene scene = default_scene();
   scene.cloth.crossing_guard = false;
-  EXPECT_GT(crumple_and_inspect(scene, 3, 1).intersecting_triangle_pairs, 0);
+  EXPECT_GT(crumple_and_inspect(scene, 3, 2).intersecting_triangle_pairs, 0);
 }
 
 // Each drop carries the grasped node over the table's centre (docs/simulation.md "Crumpling"):
