@@ -63,24 +63,26 @@ TEST(Crumple, EachDropCarriesTheClothBackOverTheTable) {
 // rebuilt the guard's broad phase on 203 of these 240 steps (nodes leaving their 1 mm margins),
 // with 26 impacts a step and a mean node speed of 4.8 mm/s; now 2 broad phases, 5 impacts,
 // 2 mm/s. Seed 2 since the drops recentre the cloth: 12 broad phases, 10 impacts a step (110
-// and 16 without the kept sides). Not every crumple is that quiet: seeds 1, 4 and 7 of 1-7 end
-// with a few nodes in a period-3 cycle between the link solve and the guard (docs/contact.md
-// "Nodes that keep moving at rest"), a known defect of issue 11 this test does not cover.
+// and 16 without the kept sides). Seed 1 rebuilt it 320 times in 240 steps, with a few nodes in a
+// period-3 cycle between the link solve and the guard, until the fabric's implicit shear of
+// session 10 (now 3; docs/contact.md "Not every crumple is quiet").
 TEST(CrumpleIntegrity, ACrumpledClothAtRestKeepsItsBroadPhase) {
   const Scene scene = default_scene();
-  auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
-  crumple(*sim, scene, 3, 2);
-  const sim_detail::ContactLayer* layer = sim_detail::bullet_contact_layer(*sim);
-  ASSERT_NE(layer, nullptr);
-  const sim_detail::GuardStats before = layer->guard_stats();
-  const int steps = 240;  // 1 s
-  for (int k = 0; k < steps; ++k) sim->step();
-  const sim_detail::GuardStats& after = layer->guard_stats();
-  EXPECT_LT(after.broad_phases - before.broad_phases, steps / 4);
-  EXPECT_LT(double(after.impacts - before.impacts) / steps, 12.0);
-  const StateReport r = inspect_state(sim->state());
-  EXPECT_EQ(r.intersecting_triangle_pairs, 0);
-  EXPECT_LT(r.mean_speed, 0.0035);  // m/s
+  for (const std::uint64_t seed : {1, 2}) {
+    auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
+    crumple(*sim, scene, 3, seed);
+    const sim_detail::ContactLayer* layer = sim_detail::bullet_contact_layer(*sim);
+    ASSERT_NE(layer, nullptr);
+    const sim_detail::GuardStats before = layer->guard_stats();
+    const int steps = 240;  // 1 s
+    for (int k = 0; k < steps; ++k) sim->step();
+    const sim_detail::GuardStats& after = layer->guard_stats();
+    EXPECT_LT(after.broad_phases - before.broad_phases, steps / 4) << "seed " << seed;
+    EXPECT_LT(double(after.impacts - before.impacts) / steps, 12.0) << "seed " << seed;
+    const StateReport r = inspect_state(sim->state());
+    EXPECT_EQ(r.intersecting_triangle_pairs, 0) << "seed " << seed;
+    EXPECT_LT(r.mean_speed, 0.0035) << "seed " << seed;  // m/s
+  }
 }
 
 }  // namespace
