@@ -12,7 +12,8 @@
 //                                                          DX DY, m), then settle(): guard counts step by step
 // keys: out=PATH (save the crumpled state), top=N (nodes listed), warmup=STEPS (stepped before
 // the window, default 0), iters, friction (cloth–cloth μ), guard (0/1), dt, res (nodes a side),
-// size (m a side), tilt (table, degrees), lift_low (crumple lift, m), settle_max (s), inelastic (0/1: ContactParams::inelastic_self_contact), sides (0/1:
+// size (m a side), tilt (table, degrees), lift_low (crumple lift, m), settle_max (s), shear (kLST of
+// Bullet's shear links instead of the implicit shear, e.g. 0.97), inelastic (0/1: ContactParams::inelastic_self_contact), sides (0/1:
 // ContactParams::sides_from_guard), guard_friction (0/1: ContactParams::guard_friction), stretch (iterations of the stretch solve after the passes,
 // ContactParams::contact_stretch_iterations), stretch_tol (its tolerance).
 //
@@ -116,6 +117,7 @@ bool apply_key(Scene& scene, const std::string& kv, std::string& out, int& top, 
   else if (key == "tilt") scene.table.tilt_deg = v;
   else if (key == "lift_low") scene.crumple.lift_height[0] = v;
   else if (key == "settle_max") scene.sim.settle_max_time = v;
+  else if (key == "shear") scene.cloth.shear = v;  // Bullet's position-based shear links back (kLST)
   else return false;
   return true;
 }
