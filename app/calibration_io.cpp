@@ -1,7 +1,6 @@
 #include "app/calibration_io.h"
 
 #include <cmath>
-#include <optional>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -55,27 +54,22 @@ Calibration calibrate(const Scene& scene, int drops) {
   spdlog::info("flat cloth: global {:.4f}, local {:.1f}, coverage {:.4f}", flat.global.raw, flat.local->raw,
                flat.coverage.raw);
   // Each index's most crumpled reading over the states after each drop, not only after the
-  // last: one drop can land the cloth nearly flat again, whatever came before it.
-  std::optional<Flatness> crumpled;
+  // last: one drop can land the cloth nearly flat again, whatever came before it. Starting
+  // from the flat readings, no drops leave an empty range, which calibration_from refuses.
+  Flatness crumpled = flat;
   int drop = 0;
   crumple(*sim, scene, drops, scene.sim.seed, {}, [&](const ClothSimulator& s) {
     ++drop;
     const Flatness f = measure(scene, s.state(), depth_camera, noise_seed + std::uint64_t(drop));
     spdlog::info("after grasp-and-drop {}: global {:.4f}, local {:.1f}, coverage {:.4f}", drop, f.global.raw,
                  f.local->raw, f.coverage.raw);
-    if (!crumpled) {
-      crumpled = f;
-      return;
-    }
-    crumpled->global.raw = more_crumpled(flat.global.raw, crumpled->global.raw, f.global.raw);
-    if (flat.local && crumpled->local && f.local)
-      crumpled->local->raw = more_crumpled(flat.local->raw, crumpled->local->raw, f.local->raw);
-    crumpled->coverage.raw = more_crumpled(flat.coverage.raw, crumpled->coverage.raw, f.coverage.raw);
+    crumpled.global.raw = more_crumpled(flat.global.raw, crumpled.global.raw, f.global.raw);
+    crumpled.local->raw = more_crumpled(flat.local->raw, crumpled.local->raw, f.local->raw);
+    crumpled.coverage.raw = more_crumpled(flat.coverage.raw, crumpled.coverage.raw, f.coverage.raw);
   });
-  if (!crumpled) crumpled = flat;  // no drops: refused below as an empty range
   spdlog::info("most crumpled over {} grasp-and-drops: global {:.4f}, local {:.1f}, coverage {:.4f}", drops,
-               crumpled->global.raw, crumpled->local->raw, crumpled->coverage.raw);
-  return calibration_from(flat, *crumpled, scene.cloth.size[0] * scene.cloth.size[1]);
+               crumpled.global.raw, crumpled.local->raw, crumpled.coverage.raw);
+  return calibration_from(flat, crumpled, scene.cloth.size[0] * scene.cloth.size[1]);
 }
 
 Calibration calibration_from(const Flatness& flat, const Flatness& crumpled, double flat_area_m2) {

@@ -43,7 +43,7 @@ class SmallClothEpisode : public ::testing::Test {
     std::filesystem::remove_all(*dir_);
     std::filesystem::create_directories(*dir_);
     write_text(*dir_ / "small.yaml", kSmallScene);
-    // Seed 6: a crumple that leaves the small cloth at about 10 % normalised flatness (seed 5
+    // Seed 6: a crumple that leaves the small cloth at about 14 % normalised flatness (seed 5
     // left it nearly flat once the crossing guard changed the drops; the tests need a crumple).
     // No ASSERT here: see SetUp.
     setup_failure_ = new std::string;

@@ -84,7 +84,8 @@ void execute_drag(ClothSimulator& sim, const GripperParams& gripper, double thic
                   const StepObserver& observer = {});
 
 /// Grasp-and-drop crumpling (paper §4): `drops` times pick a random node, lift it to a random
-/// height in crumple.lift_height, move it sideways by up to crumple.lateral, release and settle.
+/// height in crumple.lift_height, carry it over a random point within crumple.lateral of the
+/// table's centre, release and settle.
 /// Driven only by `seed`. Returns how each drop's settling ended. `observer` sees every step,
 /// `after_drop` the settled cloth after each drop.
 std::vector<SettleResult> crumple(ClothSimulator& sim, const Scene& scene, int drops, std::uint64_t seed,
