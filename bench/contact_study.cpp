@@ -15,7 +15,10 @@
 // size (m a side), tilt (table, degrees), lift_low (crumple lift, m), settle_max (s), shear (kLST of
 // Bullet's shear links instead of the implicit shear, e.g. 0.97), inelastic (0/1: ContactParams::inelastic_self_contact), sides (0/1:
 // ContactParams::sides_from_guard), guard_friction (0/1: ContactParams::guard_friction), stretch (iterations of the stretch solve after the passes,
-// ContactParams::contact_stretch_iterations), stretch_tol (its tolerance).
+// ContactParams::contact_stretch_iterations), stretch_tol (its tolerance), trace=N (pull: every N
+// steps the kinetic energy and the fastest node); fabric keys S (N/m), G (N m), beta (s), and
+// bend (kLST of Bullet's bending links), selfcol (0/1), massspring (0/1: the backend), slides (0/1:
+// ContactParams::table_support_slides).
 //
 // Per stage of every step in the window (Bullet's own step split into its inertial part
 // x0 + v0 dt and its solve, the table contact, the self-collision passes, the crossing guard)
@@ -83,13 +86,14 @@ double max_strain(const std::vector<Vector3d>& x, const std::vector<sim_detail::
 }
 
 /// Contact-layer switches of the study (applied to the simulator's layer); -1: the default.
-int g_inelastic = -1, g_sides = -1, g_node = -1, g_stretch = -1, g_guard_friction = -1;
+int g_inelastic = -1, g_sides = -1, g_node = -1, g_stretch = -1, g_guard_friction = -1, g_trace = 0, g_slides = -1;
 double g_stretch_tolerance = 0.05;
 
 void configure_layer(ClothSimulator& sim) {
   sim_detail::ContactLayer* layer = sim_detail::bullet_contact_layer(sim);
   if (layer && g_inelastic >= 0) layer->set_inelastic_self_contact(g_inelastic != 0);
   if (layer && g_sides >= 0) layer->set_sides_from_guard(g_sides != 0);
+  if (layer && g_slides >= 0) layer->set_table_support_slides(g_slides != 0);
   if (layer && g_guard_friction >= 0) layer->set_guard_friction(g_guard_friction != 0);
   if (layer && g_stretch >= 0) layer->set_contact_stretch(g_stretch, g_stretch_tolerance);
 }
@@ -110,6 +114,14 @@ bool apply_key(Scene& scene, const std::string& kv, std::string& out, int& top, 
   else if (key == "sides") g_sides = int(v);
   else if (key == "guard_friction") g_guard_friction = int(v);
   else if (key == "node") g_node = int(v);
+  else if (key == "trace") g_trace = int(v);
+  else if (key == "slides") g_slides = int(v);
+  else if (key == "massspring") scene.sim.backend = v != 0 ? SimBackend::massspring : SimBackend::bullet;
+  else if (key == "S") scene.cloth.fabric.shear_stiffness = v;
+  else if (key == "G") scene.cloth.fabric.bending_rigidity = v;
+  else if (key == "beta") scene.cloth.fabric.internal_damping = v;
+  else if (key == "bend") scene.cloth.bend = v;
+  else if (key == "selfcol") scene.cloth.self_collision = v != 0;
   else if (key == "stretch") g_stretch = int(v);
   else if (key == "stretch_tol") g_stretch_tolerance = v;
   else if (key == "res") scene.cloth.resolution = {int(v), int(v)};
@@ -132,8 +144,8 @@ int pull_and_settle(int argc, char** argv) {
     if (!apply_key(scene, argv[arg], out, top, warmup)) states.push_back(argv[arg]);
   std::vector<double> durations;
   int settled = 0;
-  std::printf("%-28s %9s %8s %10s %10s %8s %6s\n", "state", "settle_s", "settled", "win_speed", "max_speed",
-              "strain%", "isect");
+  std::printf("%-28s %9s %8s %10s %10s %8s %6s %10s\n", "state", "settle_s", "settled", "win_speed", "max_speed",
+              "strain%", "isect", "energy_J");
   for (const std::string& path : states) {
     auto sim = make_simulator(scene, load_state(path, {}, scene.cloth.mass, scene.cloth.thickness));
     configure_layer(*sim);
@@ -143,11 +155,35 @@ int pull_and_settle(int argc, char** argv) {
     const Eigen::Vector2d grasp = s.mesh.positions[0].head<2>();
     Eigen::Vector2d away = grasp - middle;
     away = away.norm() > 1e-9 ? away.normalized() : Eigen::Vector2d(-1, 0);
-    execute_drag(*sim, scene.gripper, scene.cloth.thickness, grasp, scene.gripper.lift_height, 0.08 * away);
-    const SettleResult r = settle(*sim, scene.sim);
+    long step = 0;
+    // trace=N: every N steps, the kinetic energy and the fastest node (where a pull keeps moving).
+    auto trace = [&](const ClothSimulator& now) {
+      if (g_trace <= 0 || step++ % g_trace) return;
+      const ClothState c = now.state();
+      double energy = 0, fastest = 0, height = 0, mass = 0, low = 0, low_speed = 0;
+      Vector3d centre = Vector3d::Zero();
+      size_t at = 0;
+      for (size_t i = 0; i < c.size(); ++i) {
+        energy += 0.5 * c.masses[i] * c.velocities[i].squaredNorm();
+        height += c.masses[i] * c.mesh.positions[i].z(), mass += c.masses[i];
+        centre += c.masses[i] * c.mesh.positions[i];
+        if (c.velocities[i].norm() > fastest) fastest = c.velocities[i].norm(), at = i;
+        if (c.mesh.positions[i].z() < 0.0025) low += 1, low_speed += c.velocities[i].head<2>().norm();
+      }
+      const Vector3d& x = c.mesh.positions[at];
+      centre /= mass;
+      std::printf("  t %.3f kinetic %.3e J, m g z %.4e J, centre (%.4f %.4f %.4f); fastest node %4zu %.3f m/s at (%.3f %.3f %.3f); %.0f nodes on the table, mean speed %.4f m/s\n",
+                  now.time(), energy, 9.81 * height, centre.x(), centre.y(), centre.z(), at, fastest, x.x(), x.y(), x.z(), low, low > 0 ? low_speed / low : 0.0);
+    };
+    execute_drag(*sim, scene.gripper, scene.cloth.thickness, grasp, scene.gripper.lift_height, 0.08 * away, trace);
+    const SettleResult r = settle(*sim, scene.sim, trace);
     const StateReport report = inspect_state(sim->state());
-    std::printf("%-28s %9.3f %8d %10.4f %10.3f %8.1f %6d\n", path.c_str(), r.duration_s, int(r.settled),
-                r.window_speed, r.max_speed, 100 * report.max_strain, report.intersecting_triangle_pairs);
+    if (!out.empty()) save_state(out, sim->state());  // out=PATH: the (last) state after settle()
+    const ClothState end = sim->state();
+    double energy = 0;  // kinetic, at the end of settle()
+    for (size_t i = 0; i < end.size(); ++i) energy += 0.5 * end.masses[i] * end.velocities[i].squaredNorm();
+    std::printf("%-28s %9.3f %8d %10.4f %10.3f %8.1f %6d %10.2e\n", path.c_str(), r.duration_s, int(r.settled),
+                r.window_speed, r.max_speed, 100 * report.max_strain, report.intersecting_triangle_pairs, energy);
     durations.push_back(r.duration_s), settled += r.settled;
   }
   if (durations.empty()) return 2;
@@ -379,6 +415,9 @@ int main(int argc, char** argv) {
               double(self.pairs - self_before.pairs) / steps, double(self.corrections - self_before.corrections) / steps,
               double(self.crossings_undone - self_before.crossings_undone) / steps,
               double(self.tangled - self_before.tangled) / steps);
+  const Vector3d pass_force = (self.momentum_dt - self_before.momentum_dt) / (dt * steps * dt);
+  std::printf("passes' corrections alone: mean force on the cloth (%.4f %.4f %.4f) N\n", pass_force.x(),
+              pass_force.y(), pass_force.z());
   std::printf("stretch solve after the passes: %ld steps, %ld solves\n", layer->contact_stretch_stats().steps,
               layer->contact_stretch_stats().iterations);
   // Motion over the window: total path per node, and the net displacement.
@@ -423,6 +462,17 @@ int main(int argc, char** argv) {
   }
   std::printf("%6s %8.1f %8.1f %8.1f %8.1f %8.1f %8s %7.2f\n", "all", 1000 * sum[0], 1000 * sum[1], 1000 * sum[2],
               1000 * sum[3], 1000 * sum[4], "", norms > 0 ? dot / norms : 0.0);
+  // Σ m Δx / dt of each part over the window, divided by the window: the mean force (N) it
+  // exerted on the whole cloth. Internal forces sum to zero; the table's friction and gravity
+  // are the only external ones (the inertia part is the momentum carried, not a force).
+  std::printf("mean force on the cloth per part (N, x y z):");
+  for (int p = 1; p < kParts; ++p) {
+    Vector3d impulse = Vector3d::Zero();
+    for (size_t i = 0; i < n; ++i) impulse += initial.masses[i] * nodes[i].net[size_t(p)] / dt;
+    impulse /= steps * dt;
+    std::printf("  %s (%.4f %.4f %.4f)", kPartNames[p], impulse.x(), impulse.y(), impulse.z());
+  }
+  std::printf("\n");
   std::printf("\nlinks strained > 10 %% at the start (%zu): mean strain (%%) after each part, and their nodes' "
               "paths (mm)\n", watched.size());
   for (size_t k = 0; k < std::min<size_t>(watched.size(), size_t(top)); ++k) {

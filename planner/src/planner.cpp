@@ -157,6 +157,67 @@ double reachable_distance(const HeightMap& map, const Action& a, double wanted, 
   return std::clamp(reached - margin, 0.0, wanted);
 }
 
+/// The cloth's border as world points on the table plane, every `stride`-th border pixel.
+std::vector<Eigen::Vector3d> border_points(const HeightMap& map, int stride) {
+  std::vector<Eigen::Vector3d> points;
+  const std::vector<Eigen::Vector2i> border = border_pixels(map);
+  for (size_t k = 0; k < border.size(); k += size_t(stride))
+    points.push_back(pixel_to_world(map, border[k].cast<double>(), 0.0));
+  return points;
+}
+
+/// How far (m, up to `wanted`, in steps of 5 mm) the whole cloth can follow a pull along
+/// `direction` with every border point, `margin` metres further on, still in the workspace.
+/// The cloth ahead of and beside the grasp is pushed along by at most the pull's length, so
+/// this bounds where any of it can end up: a pull that only keeps its own end on the table
+/// walked the cloth over the table's edge, pull after pull (docs/flattening.md "Workspace").
+double cloth_reachable_distance(const HeightMap& map, const std::vector<Eigen::Vector3d>& border,
+                                const Eigen::Vector2d& direction, double wanted, double margin) {
+  constexpr double kStep = 0.005;  // m
+  const Eigen::Vector3d u(direction.x(), direction.y(), 0);
+  for (double d = wanted; d > 0; d -= kStep) {
+    bool fits = true;
+    for (const Eigen::Vector3d& b : border)
+      if (!in_workspace(map, b + (d + margin) * u)) {
+        fits = false;
+        break;
+      }
+    if (fits) return d;
+  }
+  return 0.0;
+}
+
+/// Pixels of the cloth border are this far apart (at most) in what cloth_reachable_distance checks.
+constexpr int kBorderStride = 4;
+
+/// The pull that brings the cloth back towards the middle of the view when no wrinkle's pull
+/// fits: grasp the border where it is furthest towards the middle and drag the cloth after it
+/// (the cloth trails behind its grasp, so it is moved, not folded), by the cloth centroid's
+/// offset from the middle, within [pull_min, pull_max]. Nothing if the cloth is centred.
+std::optional<Action> recentring_pull(const HeightMap& map, const PlannerParams& params, PlannerMethod method,
+                                      const std::vector<Eigen::Vector3d>& border) {
+  const Eigen::Vector2d centroid = mask_centroid(map);
+  const Eigen::Vector2d middle(0.5 * (map.mask.cols - 1), 0.5 * (map.mask.rows - 1));
+  const Eigen::Vector2d offset_px = middle - centroid;
+  if (offset_px.norm() < 1.0) return std::nullopt;
+  const Eigen::Vector2d toward = offset_px.normalized();
+  const std::vector<Eigen::Vector2i> pixels = border_pixels(map);
+  if (pixels.empty()) return std::nullopt;
+  const auto leading = std::max_element(pixels.begin(), pixels.end(), [&](const auto& a, const auto& b) {
+    return a.template cast<double>().dot(toward) < b.template cast<double>().dot(toward);
+  });
+  const double offset_m = (pixel_to_world(map, middle, 0.0) - pixel_to_world(map, centroid, 0.0)).norm();
+  PullSize size{params.force_max, std::clamp(offset_m, params.pull_min, params.pull_max), std::nullopt};
+  Action a = make_action(map, method, leading->cast<double>(), toward, size);
+  a.distance = cloth_reachable_distance(map, border, a.direction, a.distance, kWorkspaceMargin);
+  if (a.distance < params.pull_min) return std::nullopt;
+  const Eigen::Vector3d end = pixel_to_world(map, a.grasp_px, height_at(map, a.grasp_px)) +
+                              a.distance * Eigen::Vector3d(a.direction.x(), a.direction.y(), 0);
+  a.pull_end_px = map.camera.project(end).head<2>();
+  a.wrinkle_rank = 0;
+  return a;
+}
+
 }  // namespace
 
 WrinkleMethod wrinkle_method_of(PlannerMethod method) {
@@ -203,9 +264,10 @@ Eigen::Vector3d pixel_to_world(const HeightMap& map, const Eigen::Vector2d& px, 
 
 // Paper §3.4: the top-scored wrinkle's perpendicular bisector, grasped at its nearer
 // intersection with the cloth border and pulled away from the wrinkle. Added here: a pull
-// whose end would leave the workspace (off the table, out of the camera's view) is replaced
-// by the same wrinkle's farther intersection, then by the next wrinkles' pulls; if none fits
-// whole, the one reaching furthest is shortened to fit.
+// that would take its end or any part of the cloth out of the workspace (off the table, out
+// of the camera's view) is replaced by the same wrinkle's farther intersection, then by the
+// next wrinkles' pulls; if none fits whole, the one reaching furthest is shortened to fit; if
+// none reaches pull_min, the cloth is dragged back towards the middle (recentring_pull).
 std::optional<Action> plan_heuristic(const HeightMap& map, const std::vector<Wrinkle>& wrinkles,
                                      const PlannerParams& params, PlannerMethod method) {
   if (wrinkles.empty()) return std::nullopt;
@@ -214,23 +276,27 @@ std::optional<Action> plan_heuristic(const HeightMap& map, const std::vector<Wri
   std::stable_sort(by_score.begin(), by_score.end(),
                    [&](size_t a, size_t b) { return wrinkles[a].score > wrinkles[b].score; });
   constexpr size_t kWrinklesTried = 3;
+  const std::vector<Eigen::Vector3d> border = border_points(map, kBorderStride);
   std::optional<Action> best;
   double best_reach = -1;
   for (size_t k = 0; k < std::min(kWrinklesTried, by_score.size()); ++k) {
     for (const Action& candidate : bisector_pulls(map, wrinkles[by_score[k]], params, method)) {
       Action a = candidate;
       a.wrinkle_rank = int(by_score[k]) + 1;
-      const double reach = reachable_distance(map, a, a.distance, kWorkspaceMargin);
+      const double reach = std::min(reachable_distance(map, a, a.distance, kWorkspaceMargin),
+                                    cloth_reachable_distance(map, border, a.direction, a.distance, kWorkspaceMargin));
       if (reach >= a.distance) return a;
       if (reach > best_reach) best_reach = reach, best = a;
     }
   }
-  if (best_reach >= params.pull_min) {
-    best->distance = best_reach;
-    const Eigen::Vector3d end = pixel_to_world(map, best->grasp_px, height_at(map, best->grasp_px)) +
-                                best_reach * Eigen::Vector3d(best->direction.x(), best->direction.y(), 0);
-    best->pull_end_px = map.camera.project(end).head<2>();
+  if (best_reach < params.pull_min) {
+    if (std::optional<Action> back = recentring_pull(map, params, method, border)) return back;
+    return best;  // nothing fits and the cloth is centred: the furthest-reaching pull, whole
   }
+  best->distance = best_reach;
+  const Eigen::Vector3d end = pixel_to_world(map, best->grasp_px, height_at(map, best->grasp_px)) +
+                              best_reach * Eigen::Vector3d(best->direction.x(), best->direction.y(), 0);
+  best->pull_end_px = map.camera.project(end).head<2>();
   return best;
 }
 

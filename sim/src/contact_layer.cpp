@@ -181,7 +181,9 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
     self_normals_.assign(n, Eigen::Matrix3d::Zero());
     find_candidate_pairs(p);
     crossings_now_.clear();
+    load_.assign(n, 0.0);
     for (int k = 0; k < params_.self_iterations; ++k) resolve_self_collisions(p);
+    if (params_.table_contact) resolve_load_friction(p);
     update_tangles();
     if (params_.table_contact) resolve_table_contact(p, dt);
     if (params_.contact_stretch_iterations > 0)
@@ -429,7 +431,7 @@ std::optional<Separation> node_face_separation(const Vector3d& x, const Vector3d
 // correction (Bridson et al. 2002, §7.2).
 void ContactLayer::resolve_self_collisions(ParticleView& p) {
   const double h = params_.layer_distance, mu = params_.cloth_friction;
-  const TableSupport support{on_table_, params_.table_to_world.col(2)};
+  const Vector3d table_normal = params_.table_to_world.col(2);
   for (const Pair& pair : pairs_) {
     const size_t i = size_t(pair.node);
     const auto& face = faces_[size_t(pair.face)];
@@ -448,12 +450,6 @@ void ContactLayer::resolve_self_collisions(ParticleView& p) {
     self_stats_.crossings_undone += s->undoes_crossing;
     self_stats_.tangled += tangled;
     const Vector3d& bary = s->bary;
-    // The node moves along the direction, the face against it; a node lying on the table may
-    // be lifted off it (a layer landing on it), not pushed into it.
-    const double wi = support.weight(i, w, s->direction), wa = support.weight(ia, w, -s->direction),
-                 wb = support.weight(ib, w, -s->direction), wc = support.weight(ic, w, -s->direction);
-    const double denominator = wi + bary[0] * bary[0] * wa + bary[1] * bary[1] * wb + bary[2] * bary[2] * wc;
-    if (denominator <= 0) continue;
     // relative tangential slip over the step, before the correction
     const Vector3d slip = (p.x[i] - p.x_start[i]) - bary[0] * (p.x[ia] - p.x_start[ia]) -
                           bary[1] * (p.x[ib] - p.x_start[ib]) - bary[2] * (p.x[ic] - p.x_start[ic]);
@@ -461,20 +457,73 @@ void ContactLayer::resolve_self_collisions(ParticleView& p) {
     const double slip_length = tangential.norm();
     Vector3d correction = s->violation * s->direction;
     if (slip_length > 0) correction -= tangential * (std::min(slip_length, mu * s->violation) / slip_length);
-    Vector3d step = correction / denominator;
+    // The node moves along the direction, the face against it: node k by its inverse mass
+    // matrix W_k times the multiplier λ, signed by its coefficient c_k (1 for the node, −bary for
+    // the face's vertices), with W_k λ Σ_k c_k² W_k = correction. A node lying on the table may be
+    // lifted off it (a layer landing on it), not pushed into it: W_k = w_k (I − n nᵀ) (it slides
+    // along the table) or, by the rule before, 0.
+    const std::array<size_t, 4> node{i, ia, ib, ic};
+    const std::array<double, 4> share{1.0, bary[0], bary[1], bary[2]};  // |c_k|
+    std::array<double, 4> weight{};
+    std::array<bool, 4> slides{};
+    double free_sum = 0, sliding_sum = 0;  // Σ c² w of the free nodes and of those sliding on the table
+    for (int k = 0; k < 4; ++k) {
+      const size_t q = node[size_t(k)];
+      const double outward = (k == 0 ? 1.0 : -1.0) * s->direction.dot(table_normal);  // along c_k λ
+      const bool into_table = on_table_[q] && outward < 0;
+      weight[size_t(k)] = into_table && !params_.table_support_slides ? 0.0 : w[q];
+      slides[size_t(k)] = into_table && params_.table_support_slides;
+      (slides[size_t(k)] ? sliding_sum : free_sum) += share[size_t(k)] * share[size_t(k)] * weight[size_t(k)];
+    }
+    // λ = (Σ c² W)⁻¹ correction: Σ c² W = (free + sliding) I − sliding n nᵀ, so the part of the
+    // correction along the table's normal is shared by the free nodes alone.
+    if (free_sum + sliding_sum <= 0) continue;
+    Vector3d lambda = correction / free_sum;
+    if (sliding_sum > 0) {
+      const double along_normal = correction.dot(table_normal);
+      lambda = (correction - along_normal * table_normal) / (free_sum + sliding_sum);
+      if (free_sum > 0) lambda += along_normal / free_sum * table_normal;
+    }
     // A face vertex with a small barycentric weight would move by correction / weight when
     // the others cannot move (held, or lying on the table): cap every displacement at the
     // correction itself, leaving the rest to the next pass or step.
-    const double largest_move = std::max({wi, bary[0] * wa, bary[1] * wb, bary[2] * wc}) * step.norm();
+    const double largest_move =
+        std::max({weight[0], share[1] * weight[1], share[2] * weight[2], share[3] * weight[3]}) * lambda.norm();
     const double allowed = correction.norm();
-    if (largest_move > allowed) step *= allowed / largest_move;
-    p.x[i] += wi * step;
-    p.x[ia] -= bary[0] * wa * step;
-    p.x[ib] -= bary[1] * wb * step;
-    p.x[ic] -= bary[2] * wc * step;
-    touched_[i] = touched_[ia] = touched_[ib] = touched_[ic] = 1;
+    if (largest_move > allowed) lambda *= allowed / largest_move;
+    for (int k = 0; k < 4; ++k) {
+      const size_t q = node[size_t(k)];
+      Vector3d move = (k == 0 ? 1.0 : -1.0) * (share[size_t(k)] * weight[size_t(k)] * lambda);
+      touched_[q] = 1;
+      if (slides[size_t(k)]) {
+        // What the table held back of a sliding node's share: the load its friction acts against.
+        const double into = -move.dot(table_normal);
+        load_[q] += std::max(0.0, into);
+        move += into * table_normal;
+      }
+      p.x[q] += move;
+      if (w[q] > 0) self_stats_.momentum_dt += move / w[q];
+    }
     const Eigen::Matrix3d normal = s->direction * s->direction.transpose();
     for (size_t k : {i, ia, ib, ic}) self_normals_[k] += normal;
+  }
+}
+
+// The layers on a node lying on the table press it on the table by what it held back of their
+// corrections (load_, a displacement); Coulomb friction lets it slide over the step by no more
+// than its tangential displacement shortened by μ × load, on top of the friction of its own
+// weight (resolve_table_contact). Without it a sliding node would carry a heap's weight on a
+// frictionless table.
+void ContactLayer::resolve_load_friction(ParticleView& p) {
+  const Vector3d normal = params_.table_to_world.col(2);
+  const double mu = params_.table_friction;
+  for (size_t i = 0; i < p.x.size(); ++i) {
+    if (!on_table_[i] || load_[i] <= 0) continue;
+    const Vector3d moved = p.x[i] - p.x_start[i];
+    const Vector3d tangential = moved - moved.dot(normal) * normal;
+    const double length = tangential.norm();
+    if (length <= 0) continue;
+    p.x[i] -= tangential * (std::min(length, mu * load_[i]) / length);
   }
 }
 

@@ -53,6 +53,12 @@ struct ContactParams {
   /// The guard's impacts carry Coulomb friction at `cloth_friction` (CrossingGuard::push_apart):
   /// the pair's sliding over the step is shortened by up to μ × the normal correction.
   bool guard_friction = false;
+  /// A node lying on the table keeps its share of a self-contact correction that pushes it into
+  /// the table along the table's plane (it slides, against the table's friction with the load
+  /// of the layers on it), so the passes exert no net horizontal force on the cloth
+  /// (ContactLayer::resolve_self_collisions). false: the rule before, the node does not move at
+  /// all and the table takes the correction's horizontal reaction with no friction limit.
+  bool table_support_slides = true;
   /// The stretch solve after the self-collision passes (ContactLayer::apply): while a structural
   /// link is strained by more than `contact_stretch_tolerance`, up to this many fast-projection
   /// solves with every node in contact sliding along its contacts; 0: off.
@@ -110,6 +116,9 @@ struct SelfContactStats {
   long corrections = 0;      ///< violations corrected, summed over passes
   long crossings_undone = 0;  ///< of them, crossings of a face undone
   long tangled = 0;          ///< of them, pairs counted as tangled
+  /// Σ m Δx of the corrections (kg·m), summed over passes: the momentum they gave the cloth
+  /// times dt. Internal forces: zero but for what the table took (along its normal).
+  Eigen::Vector3d momentum_dt = Eigen::Vector3d::Zero();
 };
 
 class ContactLayer;
@@ -135,6 +144,8 @@ class ContactLayer {
   /// Measurements (bench/contact_study.cpp): switches ContactParams::inelastic_self_contact.
   void set_inelastic_self_contact(bool on) { params_.inelastic_self_contact = on; }
   void set_sides_from_guard(bool on) { params_.sides_from_guard = on; }
+  /// Measurements: switches ContactParams::table_support_slides.
+  void set_table_support_slides(bool on) { params_.table_support_slides = on; }
   /// Measurements: switches ContactParams::guard_friction.
   void set_guard_friction(bool on) {
     params_.guard_friction = on;
@@ -189,6 +200,9 @@ class ContactLayer {
   /// SimulationError if a position is not finite or so far out its hash cell overflows.
   void check_cell_range(const ParticleView& p) const;
   void resolve_self_collisions(ParticleView& p);
+  /// Table friction against the load the passes pressed on each node lying on the table
+  /// (load_, m): its slide over the step is shortened by up to μ × load.
+  void resolve_load_friction(ParticleView& p);
   /// Returns how many nodes touched the table at its edge: a side (or the bottom) of the
   /// box, or the top within two edge lengths of a side.
   int resolve_table_contact(ParticleView& p, double dt);
@@ -219,6 +233,7 @@ class ContactLayer {
   std::vector<Pair> pairs_;
   std::vector<int> seen_face_;
   std::vector<char> touched_, on_table_;
+  std::vector<double> load_;  // per node on the table: the passes' correction into the table (m)
   std::vector<Link> round_links_;  // structural: the edge rounds and the stretch solve
   std::vector<Link> rim_links_;    // structural and shear: kept out of the table at its rim
   int link_rounds_ = 0;

@@ -141,6 +141,46 @@ TEST(Heuristic, WhenNoPullFitsTheFurthestReachingOneIsShortened) {
   EXPECT_LE(action->pull_end_px.y(), 450.0);
 }
 
+TEST(Heuristic, APullThatWouldPushAnotherPartOfTheClothOutOfTheWorkspaceIsReplaced) {
+  // The cloth (rows 100..300) has a tab reaching up to row 40 beside the grasp. The nearer
+  // border's full pull (63 px up from row 100) keeps its own end in the workspace (rows >= 20),
+  // but it would push the tab 63 px up with it, out of the view and off the table: so the
+  // farther border is pulled instead.
+  HeightMap map = rectangle_cloth(170, 470, 100, 300);
+  for (int v = 40; v < 100; ++v)
+    for (int u = 400; u <= 470; ++u) map.mask(v, u) = 255, map.height_mm(v, u) = 1.0f;
+  blank_rows_above(map, 20);
+  const std::vector<Wrinkle> wrinkles{straight_wrinkle({200, 150}, {300, 150}, 2000)};
+  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
+  ASSERT_TRUE(action.has_value());
+  EXPECT_NEAR(action->grasp_px.y(), 300, 1.0);
+  EXPECT_NEAR(action->direction.y(), -1.0, 1e-6);
+  EXPECT_NEAR(action->distance, PlannerParams{}.pull_max, 1e-12);
+  // Without the tab the nearer border's pull fits (the test above can fail).
+  HeightMap plain = rectangle_cloth(170, 470, 100, 300);
+  blank_rows_above(plain, 20);
+  EXPECT_NEAR(plan_heuristic(plain, wrinkles, PlannerParams{}, PlannerMethod::geometry)->grasp_px.y(), 100, 1.0);
+}
+
+TEST(Heuristic, WhenNoWrinklesPullFitsTheClothIsDraggedBackTowardsTheMiddle) {
+  // The cloth fills the view's height (rows 20..460 of a workspace 10..470) at its left: neither
+  // end of a horizontal wrinkle's vertical bisector leaves room for pull_min. The cloth is
+  // grasped at its border nearest the middle and dragged towards it, by pull_max (its centroid
+  // is 210 px, about 0.4 m, from the middle).
+  HeightMap map = rectangle_cloth(20, 200, 20, 460);
+  blank_rows_above(map, 10);
+  map.height_mm.rowRange(471, 480).setTo(std::numeric_limits<float>::quiet_NaN());
+  const std::vector<Wrinkle> wrinkles{straight_wrinkle({60, 240}, {160, 240}, 2000)};
+  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
+  ASSERT_TRUE(action.has_value());
+  EXPECT_EQ(action->wrinkle_rank, 0);
+  EXPECT_NEAR(action->grasp_px.x(), 200, 1.0);
+  const Eigen::Vector2d toward =
+      (pixel_to_world(map, {319.5, 239.5}, 0) - pixel_to_world(map, {110, 240}, 0)).head<2>().normalized();
+  EXPECT_GT(action->direction.dot(toward), 0.999);
+  EXPECT_NEAR(action->distance, PlannerParams{}.pull_max, 1e-12);
+}
+
 TEST(Baselines, CornerPullsTheHighestBorderPointAwayFromTheCentroid) {
   HeightMap map = rectangle_cloth(170, 470, 90, 390);
   map.height_mm(390, 470) = 30.0f;  // a raised corner (bottom right in the image)
