@@ -159,8 +159,9 @@ void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
   on_table_.assign(n, 0);
   if (observe_) observe_(ContactStage::solver, p.x);
   // The table first, so nodes lying on it can carry the layers above them: during the
-  // self-collision passes they do not move (weight 0), the upper layer moves instead. A last
-  // table pass catches nodes the passes pushed into the table.
+  // self-collision passes they do not move into the table (the upper layer takes the normal
+  // part of a correction) but slide along it, held by friction against the load
+  // (resolve_load_friction). A last table pass catches nodes the passes pushed into the table.
   if (params_.table_contact) {
     // At the table's edge, link rounds alternate with the table (set_table_link_rounds).
     if (resolve_table_contact(p, dt) > 0) {
