@@ -85,6 +85,13 @@ double max_strain(const std::vector<Vector3d>& x, const std::vector<sim_detail::
   return largest;
 }
 
+/// Σ ½ m |v|² over the nodes (J).
+double kinetic_energy(const ClothState& s) {
+  double energy = 0;
+  for (size_t i = 0; i < s.size(); ++i) energy += 0.5 * s.masses[i] * s.velocities[i].squaredNorm();
+  return energy;
+}
+
 /// Contact-layer switches of the study (applied to the simulator's layer); -1: the default.
 int g_inelastic = -1, g_sides = -1, g_node = -1, g_stretch = -1, g_guard_friction = -1, g_trace = 0, g_slides = -1;
 double g_stretch_tolerance = 0.05;
@@ -160,11 +167,11 @@ int pull_and_settle(int argc, char** argv) {
     auto trace = [&](const ClothSimulator& now) {
       if (g_trace <= 0 || step++ % g_trace) return;
       const ClothState c = now.state();
-      double energy = 0, fastest = 0, height = 0, mass = 0, low = 0, low_speed = 0;
+      const double energy = kinetic_energy(c);
+      double fastest = 0, height = 0, mass = 0, low = 0, low_speed = 0;
       Vector3d centre = Vector3d::Zero();
       size_t at = 0;
       for (size_t i = 0; i < c.size(); ++i) {
-        energy += 0.5 * c.masses[i] * c.velocities[i].squaredNorm();
         height += c.masses[i] * c.mesh.positions[i].z(), mass += c.masses[i];
         centre += c.masses[i] * c.mesh.positions[i];
         if (c.velocities[i].norm() > fastest) fastest = c.velocities[i].norm(), at = i;
@@ -179,9 +186,7 @@ int pull_and_settle(int argc, char** argv) {
     const SettleResult r = settle(*sim, scene.sim, trace);
     const StateReport report = inspect_state(sim->state());
     if (!out.empty()) save_state(out, sim->state());  // out=PATH: the (last) state after settle()
-    const ClothState end = sim->state();
-    double energy = 0;  // kinetic, at the end of settle()
-    for (size_t i = 0; i < end.size(); ++i) energy += 0.5 * end.masses[i] * end.velocities[i].squaredNorm();
+    const double energy = kinetic_energy(sim->state());  // at the end of settle()
     std::printf("%-28s %9.3f %8d %10.4f %10.3f %8.1f %6d %10.2e\n", path.c_str(), r.duration_s, int(r.settled),
                 r.window_speed, r.max_speed, 100 * report.max_strain, report.intersecting_triangle_pairs, energy);
     durations.push_back(r.duration_s), settled += r.settled;

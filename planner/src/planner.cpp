@@ -157,10 +157,10 @@ double reachable_distance(const HeightMap& map, const Action& a, double wanted, 
   return std::clamp(reached - margin, 0.0, wanted);
 }
 
-/// The cloth's border as world points on the table plane, every `stride`-th border pixel.
-std::vector<Eigen::Vector3d> border_points(const HeightMap& map, int stride) {
+/// Every `stride`-th of the cloth's `border` pixels as a world point on the table plane.
+std::vector<Eigen::Vector3d> border_points(const HeightMap& map, const std::vector<Eigen::Vector2i>& border,
+                                           int stride) {
   std::vector<Eigen::Vector3d> points;
-  const std::vector<Eigen::Vector2i> border = border_pixels(map);
   for (size_t k = 0; k < border.size(); k += size_t(stride))
     points.push_back(pixel_to_world(map, border[k].cast<double>(), 0.0));
   return points;
@@ -170,7 +170,7 @@ std::vector<Eigen::Vector3d> border_points(const HeightMap& map, int stride) {
 /// `direction` with every border point, `margin` metres further on, still in the workspace.
 /// The cloth ahead of and beside the grasp is pushed along by at most the pull's length, so
 /// this bounds where any of it can end up: a pull that only keeps its own end on the table
-/// walked the cloth over the table's edge, pull after pull (docs/flattening.md "Workspace").
+/// walked the cloth over the table's edge, pull after pull (docs/flattening.md, "the workspace").
 double cloth_reachable_distance(const HeightMap& map, const std::vector<Eigen::Vector3d>& border,
                                 const Eigen::Vector2d& direction, double wanted, double margin) {
   constexpr double kStep = 0.005;  // m
@@ -194,14 +194,15 @@ constexpr int kBorderStride = 4;
 /// fits: grasp the border where it is furthest towards the middle and drag the cloth after it
 /// (the cloth trails behind its grasp, so it is moved, not folded), by the cloth centroid's
 /// offset from the middle, within [pull_min, pull_max]. Nothing if the cloth is centred.
+/// `pixels`: the cloth's border pixels; `border`: the points of them cloth_reachable_distance checks.
 std::optional<Action> recentring_pull(const HeightMap& map, const PlannerParams& params, PlannerMethod method,
+                                      const std::vector<Eigen::Vector2i>& pixels,
                                       const std::vector<Eigen::Vector3d>& border) {
   const Eigen::Vector2d centroid = mask_centroid(map);
   const Eigen::Vector2d middle(0.5 * (map.mask.cols - 1), 0.5 * (map.mask.rows - 1));
   const Eigen::Vector2d offset_px = middle - centroid;
   if (offset_px.norm() < 1.0) return std::nullopt;
   const Eigen::Vector2d toward = offset_px.normalized();
-  const std::vector<Eigen::Vector2i> pixels = border_pixels(map);
   if (pixels.empty()) return std::nullopt;
   const auto leading = std::max_element(pixels.begin(), pixels.end(), [&](const auto& a, const auto& b) {
     return a.template cast<double>().dot(toward) < b.template cast<double>().dot(toward);
@@ -276,7 +277,8 @@ std::optional<Action> plan_heuristic(const HeightMap& map, const std::vector<Wri
   std::stable_sort(by_score.begin(), by_score.end(),
                    [&](size_t a, size_t b) { return wrinkles[a].score > wrinkles[b].score; });
   constexpr size_t kWrinklesTried = 3;
-  const std::vector<Eigen::Vector3d> border = border_points(map, kBorderStride);
+  const std::vector<Eigen::Vector2i> border_px = border_pixels(map);
+  const std::vector<Eigen::Vector3d> border = border_points(map, border_px, kBorderStride);
   std::optional<Action> best;
   double best_reach = -1;
   for (size_t k = 0; k < std::min(kWrinklesTried, by_score.size()); ++k) {
@@ -290,7 +292,7 @@ std::optional<Action> plan_heuristic(const HeightMap& map, const std::vector<Wri
     }
   }
   if (best_reach < params.pull_min) {
-    if (std::optional<Action> back = recentring_pull(map, params, method, border)) return back;
+    if (std::optional<Action> back = recentring_pull(map, params, method, border_px, border)) return back;
     return best;  // nothing fits and the cloth is centred: the furthest-reaching pull, whole
   }
   best->distance = best_reach;

@@ -458,9 +458,9 @@ void ContactLayer::resolve_self_collisions(ParticleView& p) {
     const double slip_length = tangential.norm();
     Vector3d correction = s->violation * s->direction;
     if (slip_length > 0) correction -= tangential * (std::min(slip_length, mu * s->violation) / slip_length);
-    // The node moves along the direction, the face against it: node k by its inverse mass
-    // matrix W_k times the multiplier λ, signed by its coefficient c_k (1 for the node, −bary for
-    // the face's vertices), with W_k λ Σ_k c_k² W_k = correction. A node lying on the table may be
+    // The node moves along the direction, the face against it: node k by c_k W_k λ, W_k its
+    // inverse mass matrix and c_k its coefficient (1 for the node, −bary for the face's
+    // vertices), with (Σ_k c_k² W_k) λ = correction. A node lying on the table may be
     // lifted off it (a layer landing on it), not pushed into it: W_k = w_k (I − n nᵀ) (it slides
     // along the table) or, by the rule before, 0.
     const std::array<size_t, 4> node{i, ia, ib, ic};
