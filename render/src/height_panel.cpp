@@ -23,11 +23,17 @@ uchar level(double height_mm, const HeightScale& scale) {
   return cv::saturate_cast<uchar>(255.0 * std::clamp(t, 0.0, 1.0));
 }
 
+/// OpenCV's jet colour of a level. The 256 colours are looked up once: applyColorMap builds its
+/// table on every call, and the colour bar asks for a colour per row of every video frame.
 cv::Vec3b jet(uchar value) {
-  cv::Mat1b one(1, 1, value);
-  cv::Mat3b colour;
-  cv::applyColorMap(one, colour, cv::COLORMAP_JET);
-  return colour(0, 0);
+  static const cv::Mat3b table = [] {
+    cv::Mat1b ramp(1, 256);
+    for (int k = 0; k < 256; ++k) ramp(0, k) = uchar(k);
+    cv::Mat3b colours;
+    cv::applyColorMap(ramp, colours, cv::COLORMAP_JET);
+    return colours;
+  }();
+  return table(0, value);
 }
 
 void label(cv::Mat3b& image, const std::string& text, cv::Point right_baseline) {
