@@ -18,6 +18,7 @@ add_library(clothloop_app STATIC
   calibration_io.cpp
   common_options.cpp
   compare_command.cpp
+  crumpling.cpp
   depth_camera.cpp
   episode.cpp
   episode_log.cpp

@@ -4,7 +4,9 @@
 #include <chrono>
 
 #include "app/commands.h"
+#include "app/calibration_io.h"
 #include "app/common_options.h"
+#include "app/crumpling.h"
 #include "app/state_report_json.h"
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
@@ -50,6 +52,10 @@ void add_sim_commands(CLI::App& app, const GlobalOptions& global) {
     auto seed = std::make_shared<std::uint64_t>(0);
     auto has_seed = std::make_shared<bool>(false);
     auto backend = std::make_shared<std::string>();
+    auto until = std::make_shared<double>(-1);
+    auto max_drops = std::make_shared<int>(20);
+    auto calibration = std::make_shared<std::string>();
+    auto report = std::make_shared<std::string>();
     add_scene_option(cmd, *scene_path);
     add_backend_option(cmd, *backend);
     cmd->add_option("--drops", *drops, "Number of grasp-and-drops (default: crumple.drops of the scene)")
@@ -58,21 +64,36 @@ void add_sim_commands(CLI::App& app, const GlobalOptions& global) {
         ->check(seed_value())
         ->each([has_seed](const std::string&) { *has_seed = true; });
     cmd->add_option("--out", *out, "Output state (.ply)")->required();
+    auto* until_option =
+        cmd->add_option("--until-flatness", *until,
+                        "After --drops, drop again until an episode's first image of the cloth reads at most this "
+                        "normalised global flatness (%; needs the scene's calibration)")
+            ->check(finite_range(0, 100));
+    cmd->add_option("--max-drops", *max_drops, "With --until-flatness: most drops in all")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100))
+        ->needs(until_option);
+    cmd->add_option("--calibration", *calibration, "With --until-flatness: calibration JSON (default: beside the scene)")
+        ->needs(until_option);
+    cmd->add_option("--report", *report, "Write the drops made and the first image's flatness as JSON here");
     cmd->callback([=, &global] {
       configure_logging(global);
-      refuse_overwriting_inputs({*scene_path}, {*out});
+      refuse_overwriting_inputs({*scene_path, *calibration}, {*out, *report});
       const Scene scene = load_scene_option(*scene_path, *backend);
       const int k = *drops >= 0 ? *drops : scene.crumple.drops;
+      if (*until >= 0 && *max_drops < k)
+        throw InputError(fmt::format("--max-drops ({}) is below --drops ({})", *max_drops, k));
       const std::uint64_t s = *has_seed ? *seed : scene.sim.seed;
       const auto start = std::chrono::steady_clock::now();
-      auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
-      for (const SettleResult& r : crumple(*sim, scene, k, s))
-        spdlog::debug("drop: {} after {:.2f} s (largest speed {:.4f} m/s)", r.settled ? "settled" : "not settled",
-                      r.duration_s, r.max_speed);
-      save_state(*out, sim->state());
+      const CrumpleResult r =
+          crumple_state(scene, k, s, *until >= 0 ? std::optional<double>(*until) : std::nullopt, *max_drops,
+                        *until >= 0 || !report->empty() ? calibration_for(*scene_path, *calibration) : Calibration{});
+      // The report before the state: a state on disk always has its report (suite make resumes by states).
+      if (!report->empty()) write_file_atomically(*report, crumple_report_json(r, s).dump(2) + "\n");
+      save_state(*out, r.state);
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      spdlog::info("crumpled with {} drops (seed {}): {:.2f} s simulated in {:.2f} s; wrote {}", k, s,
-                   sim->time(), wall, *out);
+      spdlog::info("crumpled with {} drops (seed {}): {:.2f} s simulated in {:.2f} s; wrote {}", r.drops, s,
+                   r.sim_time_s, wall, *out);
     });
   }
   {

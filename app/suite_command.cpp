@@ -13,6 +13,7 @@
 #include "app/commands.h"
 #include "app/common_options.h"
 #include "app/process_pool.h"
+#include "app/seed_mixing.h"
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
 #include "clothloop/core/scene.h"
@@ -42,15 +43,6 @@ DropRange parse_drops(const std::string& text) {
   return r;
 }
 
-/// SplitMix64 (Steele et al. 2014): a well-mixed, fully specified hash of the suite seed and
-/// the configuration number.
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
 /// Configuration k (1-based) of a suite: its crumpling seed and number of drops.
 struct Configuration {
   int k = 0, drops = 0;
@@ -73,6 +65,14 @@ void write_or_match(const fs::path& path, const std::string& text, const std::st
   }
   write_file_atomically(path, text);
 }
+
+/// A manifest field; null when absent (e.g. until_flatness of a suite made without it).
+nlohmann::json field(const nlohmann::json& manifest, const char* key) {
+  return manifest.contains(key) ? manifest[key] : nlohmann::json();
+}
+
+/// The crumple report of configuration k (`crumple --report`), beside its state.
+std::string report_name(int k) { return fmt::format("exp{}.crumple.json", k); }
 
 }  // namespace
 
@@ -100,6 +100,15 @@ void add_suite_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--jobs", *jobs, "States made in parallel (default: one per core)")->check(CLI::Range(1, 64));
   cmd->add_option("--calibration-drops", *calibration_drops, "Grasp-and-drops of the calibration's crumpled value")
       ->capture_default_str()->check(CLI::Range(1, 100));
+  auto until = std::make_shared<double>(-1);
+  auto max_drops = std::make_shared<int>(20);
+  auto* until_option =
+      cmd->add_option("--until-flatness", *until,
+                      "Drop each state's cloth again (after its drawn drops) until the episode's first image reads at "
+                      "most this normalised global flatness (%), so no state starts nearly flat")
+          ->check(finite_range(0, 100));
+  cmd->add_option("--max-drops", *max_drops, "With --until-flatness: most drops per state in all")
+      ->capture_default_str()->check(CLI::Range(1, 100))->needs(until_option);
   cmd->callback([=, &global] {
     configure_logging(global);
     const DropRange range = parse_drops(*drops);
@@ -111,8 +120,15 @@ void add_suite_command(CLI::App& app, const GlobalOptions& global) {
     fs::create_directories(dir);
     write_or_match(dir / "scene.yaml", scene_text, "scene");
 
+    const bool filtered = *until >= 0;
+    if (filtered && *max_drops < range.high)
+      throw InputError(fmt::format("--max-drops ({}) is below the largest of --drops ({})", *max_drops, range.high));
     nlohmann::json manifest{{"seed", *seed}, {"drops", fmt::format("{}-{}", range.low, range.high)},
                             {"backend", *backend}, {"calibration_drops", *calibration_drops}};
+    if (filtered) {
+      manifest["until_flatness"] = *until;
+      manifest["max_drops"] = *max_drops;
+    }
     std::vector<ProcessJob> work;
     const std::string scene = (dir / "scene.yaml").string();
     auto with_backend = [&](std::vector<std::string> args) {
@@ -123,10 +139,13 @@ void add_suite_command(CLI::App& app, const GlobalOptions& global) {
       const Configuration c = configuration(*seed, k, range);
       const std::string state = fmt::format("exp{}.ply", k);
       manifest["states"].push_back({{"state", state}, {"drops", c.drops}, {"seed", c.seed}});
-      if (!fs::exists(dir / state))
-        work.push_back({with_backend({"--quiet", "crumple", "--scene", scene, "--drops", std::to_string(c.drops),
-                                      "--seed", std::to_string(c.seed), "--out", (dir / state).string()}),
-                        "state " + state});
+      if (fs::exists(dir / state)) continue;
+      std::vector<std::string> args{"--quiet", "crumple", "--scene", scene, "--drops", std::to_string(c.drops),
+                                    "--seed", std::to_string(c.seed), "--out", (dir / state).string()};
+      if (filtered)
+        args.insert(args.end(), {"--until-flatness", fmt::format("{}", *until), "--max-drops",
+                                 std::to_string(*max_drops), "--report", (dir / report_name(k)).string()});
+      work.push_back({with_backend(args), "state " + state});
     }
     // The manifest's header must match an earlier run's; its state list may grow (a larger N
     // extends the suite with the same first states).
@@ -135,24 +154,48 @@ void add_suite_command(CLI::App& app, const GlobalOptions& global) {
       nlohmann::json before = nlohmann::json::parse(read_file(manifest_path), nullptr, false);
       if (before.is_discarded() || !before.is_object())
         throw InputError(manifest_path.string() + ": not a valid suite manifest");
-      for (const char* key : {"seed", "drops", "backend", "calibration_drops"})
-        if (before[key] != manifest[key])
+      for (const char* key : {"seed", "drops", "backend", "calibration_drops", "until_flatness", "max_drops"})
+        if (field(before, key) != field(manifest, key))
           throw InputError(manifest_path.string() + ": field '" + key + "' differs from this run's (" +
-                           before[key].dump() + " there, " + manifest[key].dump() + " here); use another --out");
+                           field(before, key).dump() + " there, " + field(manifest, key).dump() +
+                           " here); use another --out");
       if (before["states"].size() > manifest["states"].size())
         throw InputError(manifest_path.string() + ": the suite has " + std::to_string(before["states"].size()) +
                          " states; --configs must be at least that");
     }
     write_file_atomically(manifest_path, manifest.dump(2) + "\n");
-    // The calibration (the longest job: many drops) first, beside the states.
-    if (!fs::exists(dir / "scene.calibration.json"))
-      work.insert(work.begin(), {with_backend({"--quiet", "calibrate", "--scene", scene, "--drops",
-                                               std::to_string(*calibration_drops)}),
-                                 "calibration"});
+    // The calibration (the longest job: many drops) first, beside the states; before them when
+    // the states are measured against it (--until-flatness).
+    const bool calibrated = fs::exists(dir / "scene.calibration.json");
     spdlog::info("suite make: {} states, {} to make{}, {} jobs", *configs, work.size(),
-                 fs::exists(dir / "scene.calibration.json") ? "" : " (with the calibration)", *jobs);
+                 calibrated ? "" : " (with the calibration)", *jobs);
+    std::vector<ProcessJob> calibration;
+    if (!calibrated)
+      calibration.push_back({with_backend({"--quiet", "calibrate", "--scene", scene, "--drops",
+                                           std::to_string(*calibration_drops)}),
+                             "calibration"});
+    if (filtered) {
+      if (run_process_pool(calibration, *jobs) > 0) throw std::runtime_error("the calibration failed; rerun to retry");
+    } else {
+      work.insert(work.begin(), calibration.begin(), calibration.end());
+    }
     const int failures = run_process_pool(work, *jobs);
     if (failures > 0) throw std::runtime_error(std::to_string(failures) + " jobs failed; rerun to retry them");
+    if (filtered) {
+      // Each state's drops in all and its first image's reading, from the crumple reports.
+      for (int k = 1; k <= *configs; ++k) {
+        const fs::path path = dir / report_name(k);
+        const nlohmann::json report = nlohmann::json::parse(read_file(path), nullptr, false);
+        if (report.is_discarded() || !report.contains("drops") || !report.contains("first_image"))
+          throw InputError(path.string() + ": not a crumple report (delete it and exp" + std::to_string(k) +
+                           ".ply, then rerun)");
+        nlohmann::json& entry = manifest["states"][size_t(k - 1)];
+        entry["drops_made"] = report["drops"];
+        entry["first_image_global_flatness"] = report["first_image"]["global"]["normalised"];
+        entry["reached"] = report["reached"];
+      }
+      write_file_atomically(manifest_path, manifest.dump(2) + "\n");
+    }
     spdlog::info("suite make: {} ready (bench --suite {})", dir.string(), dir.string());
   });
 }

@@ -60,6 +60,17 @@ TEST_F(HostileApp, RenderRefusesNonFiniteAndOversizedCameras) {
   expect_refused(state + file("key.yaml", "[width]: 64\nheight: 48\n"), {"key.yaml:1", "plain name"});
 }
 
+TEST_F(HostileApp, CrumpleUntilAFlatnessNeedsACalibrationAndEnoughDrops) {
+  // sc.yaml has no calibration beside it: there is nothing to read the flatness against.
+  expect_refused("crumple --scene " + path("sc.yaml") + " --drops 1 --until-flatness 40 --out " + path("c.ply"),
+                 {"--until-flatness", "calibration"});
+  expect_refused("crumple --scene " + path("sc.yaml") + " --drops 3 --until-flatness 40 --max-drops 2 --out " +
+                     path("c.ply"),
+                 {"--max-drops", "--drops"});
+  expect_refused("crumple --scene " + path("sc.yaml") + " --max-drops 2 --out " + path("c.ply"), {"--max-drops"});
+  EXPECT_FALSE(fs::exists(dir_ / "c.ply"));
+}
+
 TEST_F(HostileApp, RenderNeverOverwritesItsInputs) {
   const std::string scene_text = read_bytes(dir_ / "sc.yaml");
   // The camera YAML goes beside the depth image: sc.png would write sc.yaml, the scene.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "support/run_command.h"
 #include "support/temp_dir.h"
@@ -65,6 +66,51 @@ TEST(SuiteMake, IsDeterministicAndResumable) {
   const auto backwards = run_clothloop(make_suite(dir, dir / "c", 2, "", "4-2"));
   EXPECT_EQ(backwards.exit_code, 2);
   EXPECT_NE(backwards.output.find("--drops"), std::string::npos) << backwards.output;
+}
+
+// Suites whose states all need flattening: with no drawn drops every cloth would start flat
+// (100 %); --until-flatness drops each again until the episode's first image reads at most the
+// target, and the manifest's reading is the very one the episode starts from.
+TEST(SuiteMake, UntilFlatnessDropsEachStateUntilTheEpisodesFirstImageReadsCrumpled) {
+  const auto dir = testing::scratch_dir();
+  write_text(dir / "tiny.yaml", kTinyScene);
+  const double target = 60;
+  const auto made = run_clothloop(make_suite(dir, dir / "s", 3, "--until-flatness 60 --max-drops 8", "0", 4));
+  ASSERT_EQ(made.exit_code, 0) << made.output;
+  const auto manifest = nlohmann::json::parse(read_bytes(dir / "s" / "manifest.json"));
+  EXPECT_EQ(manifest["until_flatness"], target);
+  EXPECT_EQ(manifest["max_drops"], 8);
+  ASSERT_EQ(manifest["states"].size(), 3u);
+  int reached = 0;
+  for (const auto& s : manifest["states"]) {
+    EXPECT_EQ(s["drops"], 0) << s;
+    EXPECT_GE(s["drops_made"].get<int>(), 1) << s;
+    EXPECT_LE(s["drops_made"].get<int>(), 8) << s;
+    const double first = s["first_image_global_flatness"].get<double>();
+    EXPECT_EQ(s["reached"].get<bool>(), first <= target) << s;
+    // A state that did not reach the target used every drop it was allowed.
+    if (s["reached"].get<bool>()) ++reached;
+    else EXPECT_EQ(s["drops_made"], 8) << s;
+  }
+  EXPECT_GE(reached, 2) << manifest.dump(2);
+
+  // The episode's first record reads exactly what the manifest says.
+  const auto episode = run_clothloop("--quiet flatten --scene " + (dir / "s" / "scene.yaml").string() + " --state " +
+                                     (dir / "s" / "exp1.ply").string() +
+                                     " --set planner.max_iterations=0 --out " + (dir / "e").string());
+  ASSERT_EQ(episode.exit_code, 0) << episode.output;
+  std::istringstream log(read_bytes(dir / "e" / "log.jsonl"));
+  std::string first_line;
+  std::getline(log, first_line);
+  EXPECT_EQ(nlohmann::json::parse(first_line)["flatness"]["global"]["normalised"],
+            manifest["states"][0]["first_image_global_flatness"]);
+
+  // The filter is part of the suite: another target into the same folder is refused.
+  const auto other = run_clothloop(make_suite(dir, dir / "s", 3, "--until-flatness 50 --max-drops 8", "0", 4));
+  EXPECT_EQ(other.exit_code, 2) << other.output;
+  EXPECT_NE(other.output.find("'until_flatness'"), std::string::npos) << other.output;
+  const auto unfiltered = run_clothloop(make_suite(dir, dir / "s", 3, "", "0", 4));
+  EXPECT_EQ(unfiltered.exit_code, 2) << unfiltered.output;
 }
 
 TEST(BenchShards, AnySplitGivesTheTablesOfOneRunAndAKilledShardResumes) {
