@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "app/crumpling.h"
 #include "app/scene_camera.h"
 #include "app/scene_perception.h"
 #include "clothloop/core/errors.h"
@@ -77,6 +78,8 @@ py::tuple FlattenEnv::reset(std::optional<std::uint64_t> seed, const py::object&
   std::optional<ClothState> given;
   std::optional<double> given_time;
   int drops = scene_.scene.crumple.drops;
+  std::optional<double> until_flatness;
+  std::optional<int> max_drops;
   if (!options.is_none()) {
     if (!py::isinstance<py::dict>(options)) throw InputError("options: must be a dict or None");
     for (const auto& [key, value] : options.cast<py::dict>()) {
@@ -94,12 +97,27 @@ py::tuple FlattenEnv::reset(std::optional<std::uint64_t> seed, const py::object&
           throw InputError("options['drops']: must be a whole number");
         drops = value.cast<int>();
         if (drops < 0 || drops > 20) throw InputError("options['drops']: must be in [0, 20], not " + std::to_string(drops));
+      } else if (name == "until_flatness") {
+        if (!(py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value)) || py::isinstance<py::bool_>(value))
+          throw InputError("options['until_flatness']: must be a number (normalised global flatness, %)");
+        until_flatness = value.cast<double>();
+        if (!(*until_flatness >= 0 && *until_flatness <= 100))
+          throw InputError("options['until_flatness']: must be in [0, 100]");
+      } else if (name == "max_drops") {
+        if (!py::isinstance<py::int_>(value) || py::isinstance<py::bool_>(value))
+          throw InputError("options['max_drops']: must be a whole number");
+        max_drops = value.cast<int>();
+        if (*max_drops < 1 || *max_drops > 100) throw InputError("options['max_drops']: must be in [1, 100]");
       } else {
-        throw InputError("options: unknown key '" + name + "' (state, drops)");
+        throw InputError("options: unknown key '" + name + "' (state, drops, until_flatness, max_drops)");
       }
     }
-    if (given && options.cast<py::dict>().contains("drops"))
-      throw InputError("options: give 'state' or 'drops', not both");
+    const py::dict given_options = options.cast<py::dict>();
+    if (given && (given_options.contains("drops") || until_flatness))
+      throw InputError("options: give 'state' or 'drops' / 'until_flatness', not both");
+    if (max_drops && !until_flatness) throw InputError("options['max_drops']: only with 'until_flatness'");
+    if (max_drops && *max_drops < drops)
+      throw InputError("options['max_drops']: below the drops (" + std::to_string(drops) + ")");
   }
   last_seed_ = s;
   episode_scene_ = scene_.scene;
@@ -111,10 +129,17 @@ py::tuple FlattenEnv::reset(std::optional<std::uint64_t> seed, const py::object&
     if (!given) {
       // As `clothloop run` makes its start state: the flat cloth crumpled by its own simulator,
       // then a fresh simulator from the crumpled state.
-      auto crumpler = make_simulator(episode_scene_, flat_cloth(episode_scene_, 0.0));
-      crumple(*crumpler, episode_scene_, drops, s);
-      given = crumpler->state();
+      // With until_flatness, dropped again until the first observation reads at most that
+      // (app/crumpling.h: the same reading as the observation below, for the geometry index).
+      app::CrumpleResult crumpled = app::crumple_state(episode_scene_, drops, s, until_flatness,
+                                                       max_drops.value_or(20),
+                                                       until_flatness ? scene_.calibration : Calibration{});
+      given = std::move(crumpled.state);
       given_time = 0.0;
+      crumple_drops_ = crumpled.drops;
+      crumple_reached_ = crumpled.reached;
+    } else {
+      crumple_drops_.reset();
     }
     sim_ = make_simulator(episode_scene_, *given);
     time_offset_s_ = given_time.value_or(0.0);
@@ -125,7 +150,9 @@ py::tuple FlattenEnv::reset(std::optional<std::uint64_t> seed, const py::object&
     core_wall_s_ = seconds_since(start);
   }
   needs_reset_ = false;
-  return py::make_tuple(observation(), info());
+  py::dict reset_info = info();
+  if (crumple_drops_) reset_info["crumple"] = py::dict(py::arg("drops") = *crumple_drops_, py::arg("reached") = crumple_reached_);
+  return py::make_tuple(observation(), reset_info);
 }
 
 py::tuple FlattenEnv::step(const py::object& action) {

@@ -71,6 +71,8 @@ class FlattenEnv {
   std::unique_ptr<ClothSimulator> sim_;
   double time_offset_s_ = 0.0;  ///< simulated time of the state the simulator was made from
   std::optional<std::uint64_t> last_seed_;
+  std::optional<int> crumple_drops_;  ///< drops the last reset made (none: it started from a given state)
+  bool crumple_reached_ = true;       ///< ... and whether they reached options['until_flatness']
   app::EpisodeObservation obs_;
   cv::Mat3b rgb_;
   int steps_ = 0;

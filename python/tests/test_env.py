@@ -175,6 +175,21 @@ def test_array_action_within_bounds_is_accepted(env):
     assert env.get_state().positions[:, 0].mean() > 0.005
 
 
+def test_reset_until_flatness_drops_again_until_the_first_observation_reads_crumpled(env):
+    # Without drops the cloth starts flat (100 %); until_flatness keeps dropping it.
+    _, info = env.reset(seed=3, options={"drops": 0, "until_flatness": 60, "max_drops": 8})
+    crumple = info["crumple"]
+    assert 1 <= crumple["drops"] <= 8
+    assert crumple["reached"] == (info["flatness"]["global"]["normalised"] <= 60)
+    if not crumple["reached"]:
+        assert crumple["drops"] == 8
+    # The same seed and options give the same start; the plain drops are the first of them.
+    _, again = env.reset(seed=3, options={"drops": 0, "until_flatness": 60, "max_drops": 8})
+    assert again["flatness"] == info["flatness"] and again["crumple"] == crumple
+    _, plain = env.reset(seed=3, options={"drops": crumple["drops"]})
+    assert plain["crumple"] == {"drops": crumple["drops"], "reached": True}
+
+
 def test_step_before_reset_and_bad_options_raise(small_scene):
     env = clothloop.FlattenEnv(small_scene)
     with pytest.raises(ValueError, match="reset"):
@@ -183,6 +198,12 @@ def test_step_before_reset_and_bad_options_raise(small_scene):
         env.reset(options={"drop": 2})
     with pytest.raises(ValueError, match="drops"):
         env.reset(options={"drops": -1})
+    with pytest.raises(ValueError, match="until_flatness"):
+        env.reset(options={"until_flatness": 120})
+    with pytest.raises(ValueError, match="max_drops"):
+        env.reset(options={"max_drops": 5})
+    with pytest.raises(ValueError, match="max_drops"):
+        env.reset(options={"drops": 3, "until_flatness": 50, "max_drops": 2})
     with pytest.raises(ValueError, match="reward"):
         clothloop.FlattenEnv(small_scene, reward="speed")
     with pytest.raises(ValueError, match="backend"):
