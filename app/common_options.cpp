@@ -79,6 +79,17 @@ ClothState load_state_option(const StateOptions& options, const Scene& scene) {
   return state;
 }
 
+void add_until_flatness_options(CLI::App* cmd, double& until_flatness, int& max_drops, const std::string& what) {
+  auto* until = cmd->add_option("--until-flatness", until_flatness,
+                                "Drop " + what + " again (after its drops) until the episode's first image of it "
+                                "reads at most this normalised global flatness (%; needs the scene's calibration)")
+                    ->check(finite_range(0, 100));
+  cmd->add_option("--max-drops", max_drops, "With --until-flatness: most drops of " + what + " in all")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100))
+      ->needs(until);
+}
+
 CLI::Validator finite_range(double low, double high) {
   const std::string range = "[" + fmt::format("{:g}", low) + ", " + fmt::format("{:g}", high) + "]";
   return CLI::Validator(

@@ -37,6 +37,10 @@ void add_record_option(CLI::App* cmd, bool& record);
 /// Loads the state with the scene's cloth mass and thickness for files that lack them, and
 /// its springs from --constraints when given.
 ClothState load_state_option(const StateOptions& options, const Scene& scene);
+/// `--until-flatness P [--max-drops M]` (app/crumpling.h): keep dropping `what` until the
+/// episode's first image reads at most P % normalised global flatness, at most M drops in all.
+/// `until_flatness` stays negative when the option is not given.
+void add_until_flatness_options(CLI::App* cmd, double& until_flatness, int& max_drops, const std::string& what);
 /// A CLI check: the value is a finite number in [low, high] (CLI11's own range checks let
 /// "nan" through).
 CLI::Validator finite_range(double low, double high);

@@ -64,17 +64,9 @@ void add_sim_commands(CLI::App& app, const GlobalOptions& global) {
         ->check(seed_value())
         ->each([has_seed](const std::string&) { *has_seed = true; });
     cmd->add_option("--out", *out, "Output state (.ply)")->required();
-    auto* until_option =
-        cmd->add_option("--until-flatness", *until,
-                        "After --drops, drop again until an episode's first image of the cloth reads at most this "
-                        "normalised global flatness (%; needs the scene's calibration)")
-            ->check(finite_range(0, 100));
-    cmd->add_option("--max-drops", *max_drops, "With --until-flatness: most drops in all")
-        ->capture_default_str()
-        ->check(CLI::Range(1, 100))
-        ->needs(until_option);
+    add_until_flatness_options(cmd, *until, *max_drops, "the cloth");
     cmd->add_option("--calibration", *calibration, "With --until-flatness: calibration JSON (default: beside the scene)")
-        ->needs(until_option);
+        ->needs("--until-flatness");
     cmd->add_option("--report", *report, "Write the drops made and the first image's flatness as JSON here");
     cmd->callback([=, &global] {
       configure_logging(global);

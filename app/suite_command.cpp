@@ -102,13 +102,7 @@ void add_suite_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str()->check(CLI::Range(1, 100));
   auto until = std::make_shared<double>(-1);
   auto max_drops = std::make_shared<int>(20);
-  auto* until_option =
-      cmd->add_option("--until-flatness", *until,
-                      "Drop each state's cloth again (after its drawn drops) until the episode's first image reads at "
-                      "most this normalised global flatness (%), so no state starts nearly flat")
-          ->check(finite_range(0, 100));
-  cmd->add_option("--max-drops", *max_drops, "With --until-flatness: most drops per state in all")
-      ->capture_default_str()->check(CLI::Range(1, 100))->needs(until_option);
+  add_until_flatness_options(cmd, *until, *max_drops, "each state's cloth");
   cmd->callback([=, &global] {
     configure_logging(global);
     const DropRange range = parse_drops(*drops);
