@@ -24,7 +24,13 @@ CrumpleResult crumple_state(const Scene& scene, int drops, std::uint64_t seed, s
     throw InputError("--until-flatness: the scene has no calibration with a global flatness range "
                      "(run `clothloop calibrate` or pass --calibration)");
   auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
-  crumple(*sim, scene, drops, seed);
+  // How each drop's settling ended, at debug level (as `clothloop crumple -v` always showed).
+  const auto drop = [&](int count, std::uint64_t drop_seed) {
+    for (const SettleResult& r : crumple(*sim, scene, count, drop_seed))
+      spdlog::debug("drop: {} after {:.2f} s (largest speed {:.4f} m/s)", r.settled ? "settled" : "not settled",
+                    r.duration_s, r.max_speed);
+  };
+  drop(drops, seed);
   CrumpleResult result;
   result.drops = drops;
   result.until_flatness = until_flatness;
@@ -42,7 +48,7 @@ CrumpleResult crumple_state(const Scene& scene, int drops, std::uint64_t seed, s
     const auto too_flat = [&] { return until_flatness && *result.first_image->global.normalised > *until_flatness; };
     while (too_flat() && result.drops < max_drops) {
       ++result.drops;
-      crumple(*sim, scene, 1, extra_drop_seed(seed, result.drops - drops));
+      drop(1, extra_drop_seed(seed, result.drops - drops));
       result.first_image = first_image();
       spdlog::debug("extra drop {}: normalised global flatness {:.1f} %", result.drops,
                     *result.first_image->global.normalised);
