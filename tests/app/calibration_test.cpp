@@ -79,13 +79,14 @@ TEST(CalibrationConsistency, AFlatClothReadsFlatOnATiltedTable) {
 }
 
 // The crumpled end of each range is the most crumpled reading over the states after every drop,
-// not the last state's: one drop can land the cloth nearly flat again (with seed 3 the small
-// cloth's fourth drop does, and its last state read as flat as the flat cloth).
+// not the last state's: one drop can land the cloth nearly flat again (with seed 4 the small
+// cloth's third drop does, and reads as flat as the flat cloth; its fourth reads 0.88 against
+// the first drop's 1.62, at dt 1/480).
 TEST(CalibrationRanges, TheCrumpledEndIsTheMostCrumpledReadingOverAllDrops) {
   const auto dir = scratch_dir();
   const auto scene = (dir / "scene.yaml").string();
   std::string keys = kSmallCloth;
-  keys.replace(keys.find("seed: 5"), 7, "seed: 3");
+  keys.replace(keys.find("seed: 5"), 7, "seed: 4");
   write_text(scene, keys);
   const auto calibrated = run_clothloop("calibrate --scene " + scene + " --drops 4 --out " + (dir / "c.json").string());
   ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;

@@ -43,11 +43,12 @@ class SmallClothEpisode : public ::testing::Test {
     std::filesystem::remove_all(*dir_);
     std::filesystem::create_directories(*dir_);
     write_text(*dir_ / "small.yaml", kSmallScene);
-    // Seed 6: a crumple that leaves the small cloth at about 14 % normalised flatness (seed 5
-    // left it nearly flat once the crossing guard changed the drops; the tests need a crumple).
+    // Seed 9: a crumple that leaves the small cloth at about 14 % normalised flatness (seed 6
+    // did until the step became 1/480 s, seed 5 until the crossing guard changed the drops; the
+    // tests need a crumple).
     // No ASSERT here: see SetUp.
     setup_failure_ = new std::string;
-    const auto crumpled = run_clothloop("crumple --scene " + scene() + " --drops 2 --seed 6 --out " + state());
+    const auto crumpled = run_clothloop("crumple --scene " + scene() + " --drops 2 --seed 9 --out " + state());
     if (crumpled.exit_code != 0) *setup_failure_ = "crumple failed:\n" + crumpled.output;
     const auto calibrated = run_clothloop("calibrate --scene " + scene() + " --drops 4");
     if (setup_failure_->empty() && calibrated.exit_code != 0) *setup_failure_ = "calibrate failed:\n" + calibrated.output;

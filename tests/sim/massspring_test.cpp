@@ -309,8 +309,9 @@ TEST(MassSpringBackend, BulletContactIsAnInputError) {
 /// Lifts corner node 0 by 48 cm in 1 s, then holds it for 1 s: the cloth hangs and swings.
 void lift_a_corner(ClothSimulator& sim) {
   sim.grasp({0});
-  for (int k = 0; k < 240; ++k) {
-    sim.move_grasped({0, 0, 0.002});
+  const int steps = int(std::lround(1.0 / sim.timestep()));
+  for (int k = 0; k < steps; ++k) {
+    sim.move_grasped({0, 0, 0.48 / steps});
     sim.step();
   }
   run_for(sim, 1.0);
@@ -322,6 +323,7 @@ TEST(MassSpringBackend, ExplicitIntegratorBeyondItsStabilityLimitStopsWithASimul
   // the same motion runs through.
   Scene scene = massspring_scene(20);
   scene.massspring.integrator = MassSpringIntegrator::symplectic_euler;
+  scene.sim.timestep = 1.0 / 240;  // the scene step the substep count and the constants were chosen at
   scene.massspring.substeps = 2;
   // The paper's per-spring constants: this is about the integrator's stability limit.
   scene.massspring.structural_stiffness = 300;

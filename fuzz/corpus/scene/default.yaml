@@ -18,8 +18,8 @@ table:
 sim:
   backend: bullet
   contact: coulomb
-  timestep: 0.0041666666666666666
-  solver_iterations: 30
+  timestep: 0.0020833333333333333
+  solver_iterations: 15
   settle_speed: 0.005       # m/s
   settle_window: 0.1        # s
   settle_max_time: 2.0      # s

@@ -134,8 +134,8 @@ struct TableParams {
 struct SimParams {
   SimBackend backend = SimBackend::bullet;
   TableContact contact = TableContact::coulomb;
-  double timestep = 1.0 / 240.0;      ///< s
-  int solver_iterations = 30;         ///< Bullet position iterations per step
+  double timestep = 1.0 / 480.0;      ///< s (docs/simulation.md "Timestep")
+  int solver_iterations = 15;         ///< Bullet position iterations per step
   double settle_speed = 0.005;        ///< m/s: settled when every node is slower than this...
   double settle_window = 0.1;         ///< ...for this long (s)
   /// How node speed is measured for settling: `means` lets contact jitter of any period up to
