@@ -91,8 +91,9 @@ void expect_shear_stiffness(SimBackend backend, int cols, int rows, double dt) {
 
 // Bullet at dt = 1/1920 s: its structural links are position corrections after the implicit
 // shear solve, and that splitting leaves the patch softer at larger steps (by 17 / 32 % at
-// 11 × 21 / 21 × 41 nodes at dt 1/240, 5 / 13 % at 1/480; docs/simulation.md "Shear as an
-// implicit force"); the limit is the material's S, and that is what is tested here.
+// 11 × 21 / 21 × 41 nodes at dt 1/240 with 30 iterations, 8 / 20 % at the default 1/480 with
+// 15; docs/simulation.md "Shear as an implicit force", "Timestep"); the limit is the
+// material's S, and that is what is tested here.
 TEST(Shear, BulletPatchShearsUnderItsWeightAsTheShearStiffnessSaysOnACoarseMesh) {
   expect_shear_stiffness(SimBackend::bullet, 11, 21, 1.0 / 1920);  // 20 mm cells
 }
