@@ -6,7 +6,6 @@
 
 #include <Eigen/Core>
 #include <cmath>
-#include <cstdio>
 #include <string>
 
 #include "clothloop/core/fabric.h"
@@ -117,11 +116,10 @@ double strip_reach(int nodes, double dt) {
 TEST(Drape, AFlapOverTheRimDoesNotDependOnTheTimestepOnAFineMesh) {
   // 80 nodes (3.8 mm cells, c = 25 mm), at the default step and at a quarter of it. Before the
   // split (bending.h) the flap hung 15.6 mm out at dt 1/240 s against 23.1 mm at 1/960 (a kink
-  // at the rim), then 21.3 against 23.1 mm (30 position iterations at both).
+  // at the rim), then 21.3 against 23.1 mm (30 position iterations at both); at the default
+  // 1/480 s with 15 iterations, 20.7 against 23.0 mm.
   const double step = default_scene().sim.timestep;
   const double coarse_dt = strip_reach(80, step), fine_dt = strip_reach(80, step / 4);
-  std::printf("flap reach: %.1f mm at dt %.6f s, %.1f mm at a quarter of it\n", 1000 * coarse_dt, step,
-              1000 * fine_dt);
   EXPECT_GT(fine_dt, 0.015);
   EXPECT_NEAR(coarse_dt, fine_dt, 0.15 * fine_dt);
 }
