@@ -8,6 +8,7 @@
 
 #include "app/commands.h"
 #include "clothloop/core/errors.h"
+#include "clothloop/sim/simulator.h"
 
 int main(int argc, char** argv) {
   using namespace clothloop;
@@ -17,6 +18,12 @@ int main(int argc, char** argv) {
   app::GlobalOptions global;
   app.add_flag("-q,--quiet", global.quiet, "Print only errors");
   app.add_flag("-v,--verbose", global.verbose, "Print debugging detail");
+  app.add_option_function<int>(
+         "--threads", [](int threads) { set_step_threads(threads); },
+         "Threads a simulation step uses for its self-collision broad phases (default: CLOTHLOOP_THREADS, "
+         "else the cores, at most 4); results are the same for any count")
+      ->check(CLI::Range(1, 8))
+      ->trigger_on_parse();
   app.fallthrough();
 
   app::add_sim_commands(app, global);
@@ -28,6 +35,7 @@ int main(int argc, char** argv) {
   app::add_perceive_command(app, global);
 
   try {
+    step_threads();  // a malformed CLOTHLOOP_THREADS is bad input: say so before any work
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);

@@ -8,8 +8,22 @@
 #include <map>
 
 #include "app/common_options.h"
+#include "clothloop/sim/simulator.h"
 
 namespace clothloop::app {
+
+namespace {
+
+/// A child's arguments with its share of this process's step threads, so that `parallel`
+/// children do not oversubscribe the cores (results do not depend on it).
+std::vector<std::string> with_threads(const std::vector<std::string>& args, std::size_t parallel) {
+  const int share = std::max(1, step_threads() / int(parallel));
+  std::vector<std::string> all{"--threads", std::to_string(share)};
+  all.insert(all.end(), args.begin(), args.end());
+  return all;
+}
+
+}  // namespace
 
 int run_process_pool(const std::vector<ProcessJob>& jobs, int parallel, const ProcessFinished& on_finished) {
   const std::size_t width = std::size_t(std::max(parallel, 1));
@@ -18,7 +32,7 @@ int run_process_pool(const std::vector<ProcessJob>& jobs, int parallel, const Pr
   int failures = 0;
   while (next < jobs.size() || !running.empty()) {
     while (next < jobs.size() && running.size() < width) {
-      running[start_self(jobs[next].args)] = next;
+      running[start_self(with_threads(jobs[next].args, width))] = next;
       ++next;
     }
     int status = 0;

@@ -190,9 +190,14 @@ int pull_and_settle(int argc, char** argv) {
     std::printf("%-28s %9.3f %8d %10.4f %10.3f %8.1f %6d %10.2e\n", path.c_str(), r.duration_s, int(r.settled),
                 r.window_speed, r.max_speed, 100 * report.max_strain, report.intersecting_triangle_pairs, energy);
     durations.push_back(r.duration_s), settled += r.settled;
-    if (const sim_detail::ContactLayer* layer = sim_detail::bullet_contact_layer(*sim))
+    if (const sim_detail::ContactLayer* layer = sim_detail::bullet_contact_layer(*sim)) {
       std::printf("  edge stretch solve: %ld steps, %ld solves of %.0f steps\n", layer->stretch_stats().steps,
                   layer->stretch_stats().iterations, sim->time() / sim->timestep());
+      const sim_detail::GuardStats& guard = layer->guard_stats();
+      std::printf("  guard: %ld broad phases in %ld steps, %ld vertex-face + %ld edge-edge pairs per broad phase\n",
+                  guard.broad_phases, guard.steps, guard.vertex_face_pairs / std::max(1L, guard.broad_phases),
+                  guard.edge_edge_pairs / std::max(1L, guard.broad_phases));
+    }
   }
   if (durations.empty()) return 2;
   double mean = 0;

@@ -17,6 +17,7 @@ add_library(clothloop_sim
   src/physical_checks.cpp
   src/simulation_checks.cpp
   src/shear.cpp
+  src/parallel.cpp
   src/simulator.cpp
   src/spatial_hash.cpp
   src/state_io.cpp
@@ -24,4 +25,5 @@ add_library(clothloop_sim
 target_include_directories(clothloop_sim
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE src)
-target_link_libraries(clothloop_sim PUBLIC clothloop_core PRIVATE PkgConfig::BULLET)
+find_package(Threads REQUIRED)  # the step threads (src/parallel.h)
+target_link_libraries(clothloop_sim PUBLIC clothloop_core PRIVATE PkgConfig::BULLET Threads::Threads)

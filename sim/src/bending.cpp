@@ -171,18 +171,48 @@ bool ImplicitSystem::factorise(const Eigen::SparseMatrix<double>& K, const std::
   return solver.info() == Eigen::Success;
 }
 
-/// Solves one coordinate: A v' = rhs − coupling · (kinematic velocities), into v (free nodes).
-void ImplicitSystem::solve(Eigen::VectorXd& rhs, int d, std::vector<Vector3d>& v, const std::vector<char>& kinematic) {
+// rhs ← rhs − coupling · (kinematic velocities), then A v' = rhs through A = P⁻¹ L D Lᵀ P⁻ᵀ:
+// each stage as Eigen performs it (a product into a zeroed temporary, then the subtraction;
+// the unit-lower column sweep skipping zero entries; multiplication by 1/d; the unit-upper row
+// sweep), one coordinate of a Vector3d where Eigen has one vector per coordinate.
+void ImplicitSystem::solve(std::vector<Vector3d>& rhs, std::vector<Vector3d>& v, const std::vector<char>& kinematic) {
+  using Iterator = Eigen::SparseMatrix<double>::InnerIterator;
   const size_t n = v.size();
-  kinematic_v.resize(Eigen::Index(n));
-  for (size_t i = 0; i < n; ++i) {
-    kinematic_v[Eigen::Index(i)] = kinematic[i] ? v[i][d] : 0.0;
-    if (kinematic[i]) rhs[Eigen::Index(i)] = v[i][d];
-  }
-  rhs -= coupling * kinematic_v;
-  solution = solver.solve(rhs);
   for (size_t i = 0; i < n; ++i)
-    if (!kinematic[i]) v[i][d] = solution[Eigen::Index(i)];
+    if (kinematic[i]) rhs[i] = v[i];
+  coupled_.assign(n, Vector3d::Zero());
+  for (int col = 0; col < coupling.outerSize(); ++col) {
+    if (!kinematic[size_t(col)]) continue;  // no entries: coupling's columns are the kinematic nodes
+    for (Iterator it(coupling, col); it; ++it) coupled_[size_t(it.row())] += it.value() * v[size_t(col)];
+  }
+  for (size_t i = 0; i < n; ++i) rhs[i] -= coupled_[i];
+
+  const auto& L = solver.matrixL().nestedExpression();  // strictly lower, column-major
+  const auto& D = solver.vectorD();
+  const auto& P = solver.permutationP().indices();
+  const auto& P_inverse = solver.permutationPinv().indices();
+  std::vector<Vector3d>& y = permuted_;
+  y.resize(n);
+  for (size_t i = 0; i < n; ++i) y[size_t(P[Eigen::Index(i)])] = rhs[i];
+  for (int col = 0; col < L.outerSize(); ++col) {  // L y' = y
+    const Vector3d t = y[size_t(col)];
+    if (t.x() != 0 && t.y() != 0 && t.z() != 0) {
+      for (Iterator it(L, col); it; ++it) y[size_t(it.row())] -= t * it.value();
+      continue;
+    }
+    for (int d = 0; d < 3; ++d) {  // Eigen skips a column for a coordinate that is zero there
+      if (t[d] == 0) continue;
+      for (Iterator it(L, col); it; ++it) y[size_t(it.row())][d] -= t[d] * it.value();
+    }
+  }
+  for (size_t i = 0; i < n; ++i) y[i] = (1.0 / D[Eigen::Index(i)]) * y[i];  // D y'' = y'
+  for (int row = int(L.outerSize()) - 1; row >= 0; --row) {  // Lᵀ z = y''
+    Vector3d t = y[size_t(row)];
+    for (Iterator it(L, row); it; ++it) t -= it.value() * y[size_t(it.row())];
+    y[size_t(row)] = t;
+  }
+  for (size_t i = 0; i < n; ++i)
+    if (!kinematic[size_t(P_inverse[Eigen::Index(i)])]) v[size_t(P_inverse[Eigen::Index(i)])] = y[i];
 }
 
 bool same_kinematic_set(const std::vector<char>& kinematic, const std::vector<double>& inverse_mass) {
@@ -212,11 +242,9 @@ bool ImplicitBending::prepare(const std::vector<double>& inverse_mass) {
 void ImplicitBending::damp(std::vector<Vector3d>& v, const std::vector<double>& inverse_mass) {
   if (beta_ <= 0 || !prepare(inverse_mass)) return;
   const size_t n = masses_.size();
-  rhs_.resize(Eigen::Index(n));
-  for (int d = 0; d < 3; ++d) {
-    for (size_t i = 0; i < n; ++i) rhs_[Eigen::Index(i)] = masses_[i] * v[i][d];
-    damping_.solve(rhs_, d, v, kinematic_);
-  }
+  rhs_.resize(n);
+  for (size_t i = 0; i < n; ++i) rhs_[i] = masses_[i] * v[i];
+  damping_.solve(rhs_, v, kinematic_);
 }
 
 void ImplicitBending::push(const std::vector<Vector3d>& x, std::vector<Vector3d>& v,
@@ -224,12 +252,9 @@ void ImplicitBending::push(const std::vector<Vector3d>& x, std::vector<Vector3d>
   if (!prepare(inverse_mass)) return;
   const size_t n = masses_.size();
   multiply(Q_, x, qx_);
-  rhs_.resize(Eigen::Index(n));
-  for (int d = 0; d < 3; ++d) {
-    for (size_t i = 0; i < n; ++i)
-      rhs_[Eigen::Index(i)] = masses_[i] * v[i][d] - dt_ * rigidity_ * qx_[i][d];
-    elastic_.solve(rhs_, d, v, kinematic_);
-  }
+  rhs_.resize(n);
+  for (size_t i = 0; i < n; ++i) rhs_[i] = masses_[i] * v[i] - dt_ * rigidity_ * qx_[i];
+  elastic_.solve(rhs_, v, kinematic_);
 }
 
 }  // namespace clothloop::sim_detail

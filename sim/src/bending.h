@@ -57,13 +57,19 @@ void multiply(const Eigen::SparseMatrix<double>& Q, const std::vector<Eigen::Vec
 struct ImplicitSystem {
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
   Eigen::SparseMatrix<double> coupling;  // weight·K, free rows, kinematic columns
-  Eigen::VectorXd kinematic_v, solution;  // scratch
+  std::vector<Eigen::Vector3d> coupled_, permuted_;  // scratch of solve()
 
   bool factorise(const Eigen::SparseMatrix<double>& K, const std::vector<double>& masses,
                  const std::vector<char>& kinematic, double weight);
-  /// Solves coordinate `d`: A v' = rhs on the free rows (rhs in kg·m/s, overwritten), v' = v on
-  /// the kinematic ones; writes the free nodes' v'[d] into `v`.
-  void solve(Eigen::VectorXd& rhs, int d, std::vector<Eigen::Vector3d>& v, const std::vector<char>& kinematic);
+  /// Solves the three coordinates: A v' = rhs on the free rows (rhs in kg·m/s per node,
+  /// overwritten), v' = v on the kinematic ones; writes the free nodes' v' into `v`.
+  ///
+  /// The factor is walked once for x, y and z together, where Eigen's solve walks it once per
+  /// coordinate (the twelve walks a step were a fifth of its time, docs/performance.md "Session
+  /// 14"), with the same floating-point operations in the same order as Eigen's
+  /// SimplicialLDLT::solve of each coordinate, so the velocities are the same to the bit
+  /// (tests/sim/bending_test.cpp).
+  void solve(std::vector<Eigen::Vector3d>& rhs, std::vector<Eigen::Vector3d>& v, const std::vector<char>& kinematic);
 };
 
 /// Whether `kinematic` (1 = inverse mass 0) still describes `inverse_mass`.
@@ -114,8 +120,7 @@ class ImplicitBending {
   std::vector<char> kinematic_;  // the set the factorisations belong to
   bool factorised_ = false;
   ImplicitSystem elastic_, damping_;  // weights dt² G and dt β G
-  std::vector<Eigen::Vector3d> qx_;
-  Eigen::VectorXd rhs_;
+  std::vector<Eigen::Vector3d> qx_, rhs_;
 };
 
 }  // namespace clothloop::sim_detail

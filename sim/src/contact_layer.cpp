@@ -352,19 +352,29 @@ void ContactLayer::find_candidate_pairs(const ParticleView& p) {
   }
   face_hash_.build(face_boxes_);
 
-  pairs_.clear();
-  seen_face_.assign(face_count, -1);
-  for (int i = 0; i < int(p.x.size()); ++i) {
-    Eigen::AlignedBox3d box(at_end(size_t(i)));
-    box.extend(at_start(size_t(i)));
-    face_hash_.for_each_candidate(box, [&](int f) {
-      const auto& face = faces_[size_t(f)];
-      if (seen_face_[size_t(f)] == i || face[0] == i || face[1] == i || face[2] == i) return;
-      seen_face_[size_t(f)] = i;
-      if (!face_boxes_[size_t(f)].intersects(box)) return;
-      pairs_.push_back({i, f, near_in_rest(i, face)});
-    });
-  }
+  // The nodes' queries in chunks on the step threads (parallel.h): joined in chunk order, the
+  // pairs are those of one loop over the nodes.
+  const int count = int(p.x.size());
+  const long loop = ++query_loops_;
+  pair_chunks_.start(count);
+  for_each_chunk(count, [&](int chunk, int thread) {
+    std::vector<int>& seen_face =
+        seen_face_.get(thread, loop, [&](std::vector<int>& seen) { seen.assign(face_count, -1); });
+    std::vector<Pair>& out = pair_chunks_.chunks[size_t(chunk)];
+    const auto [begin, end] = chunk_range(count, chunk);
+    for (int i = begin; i < end; ++i) {
+      Eigen::AlignedBox3d box(at_end(size_t(i)));
+      box.extend(at_start(size_t(i)));
+      face_hash_.for_each_candidate(box, [&](int f) {
+        const auto& face = faces_[size_t(f)];
+        if (seen_face[size_t(f)] == i || face[0] == i || face[1] == i || face[2] == i) return;
+        seen_face[size_t(f)] = i;
+        if (!face_boxes_[size_t(f)].intersects(box)) return;
+        out.push_back({i, f, near_in_rest(i, face)});
+      });
+    }
+  });
+  pair_chunks_.join(pairs_);
   self_stats_.pairs += long(pairs_.size());
 }
 

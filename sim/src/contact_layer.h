@@ -20,6 +20,7 @@
 #include "cloth_links.h"
 #include "crossing_guard.h"
 #include "fast_projection.h"
+#include "parallel.h"
 #include "spatial_hash.h"
 
 namespace clothloop::sim_detail {
@@ -231,7 +232,9 @@ class ContactLayer {
   SpatialHash face_hash_;
   CrossingGuard guard_;
   std::vector<Pair> pairs_;
-  std::vector<int> seen_face_;
+  ChunkOutputs<Pair> pair_chunks_;  // find_candidate_pairs' queries run in chunks (parallel.h)
+  ThreadScratch<std::vector<int>> seen_face_;  // per face: the last node whose query met it
+  long query_loops_ = 0;
   std::vector<char> touched_, on_table_;
   std::vector<double> load_;  // per node on the table: the passes' correction into the table (m)
   std::vector<Link> round_links_;  // structural: the edge rounds and the stretch solve

@@ -6,6 +6,7 @@
 
 #include "clothloop/core/cloth_mesh.h"
 #include "mesh_checks.h"
+#include "parallel.h"
 
 namespace clothloop::sim_detail {
 namespace {
@@ -133,60 +134,78 @@ template <class Pair, class Id, class WithId>
 void CrossingGuard::sort_by_first_shared_cell(std::vector<Pair>& pairs, size_t first,
                                               const Eigen::AlignedBox3d& query,
                                               const std::vector<Eigen::AlignedBox3d>& boxes, Id id,
-                                              WithId with_id) {
-  keyed_.clear();
+                                              WithId with_id, std::vector<std::array<long, 4>>& keyed) const {
+  keyed.clear();
   for (size_t k = first; k < pairs.size(); ++k) {
     const long other = id(pairs[k]);
     const Eigen::AlignedBox3d& box = boxes[size_t(other)];
-    keyed_.push_back({std::max(order_cell(query.min().x()), order_cell(box.min().x())),
-                      std::max(order_cell(query.min().y()), order_cell(box.min().y())),
-                      std::max(order_cell(query.min().z()), order_cell(box.min().z())), other});
+    keyed.push_back({std::max(order_cell(query.min().x()), order_cell(box.min().x())),
+                     std::max(order_cell(query.min().y()), order_cell(box.min().y())),
+                     std::max(order_cell(query.min().z()), order_cell(box.min().z())), other});
   }
-  std::sort(keyed_.begin(), keyed_.end());
-  for (size_t k = 0; k < keyed_.size(); ++k) pairs[first + k] = with_id(int(keyed_[k][3]));
+  std::sort(keyed.begin(), keyed.end());
+  for (size_t k = 0; k < keyed.size(); ++k) pairs[first + k] = with_id(int(keyed[k][3]));
 }
 
-// Pairs by node, then as sort_by_first_shared_cell orders them.
+// Pairs by node, then as sort_by_first_shared_cell orders them. The nodes are queried in
+// chunks on the step threads (parallel.h); joined in chunk order, the pairs are the same.
 void CrossingGuard::find_vertex_faces() {
-  vertex_faces_.clear();
-  seen_.assign(faces_.size(), -1);
-  for (int i = 0; i < int(reference_.size()); ++i) {
-    const Eigen::AlignedBox3d box = box_of(std::array<int, 1>{i});
-    const size_t first = vertex_faces_.size();
-    face_hash_.for_each_candidate(box, [&](int f) {
-      if (seen_[size_t(f)] == i) return;
-      seen_[size_t(f)] = i;
-      const auto& face = faces_[size_t(f)];
-      if (face[0] == i || face[1] == i || face[2] == i) return;
-      if (face_boxes_[size_t(f)].intersects(box)) vertex_faces_.push_back({i, f});
-    });
-    sort_by_first_shared_cell(
-        vertex_faces_, first, box, face_boxes_, [](const VertexFace& p) { return p.face; },
-        [i](int f) { return VertexFace{i, f}; });
-  }
+  const int count = int(reference_.size());
+  const long loop = ++broad_phase_loops_;
+  vertex_face_chunks_.start(count);
+  for_each_chunk(count, [&](int chunk, int thread) {
+    QueryScratch& scratch =
+        query_scratch_.get(thread, loop, [&](QueryScratch& s) { s.seen.assign(faces_.size(), -1); });
+    std::vector<VertexFace>& out = vertex_face_chunks_.chunks[size_t(chunk)];
+    const auto [begin, end] = chunk_range(count, chunk);
+    for (int i = begin; i < end; ++i) {
+      const Eigen::AlignedBox3d box = box_of(std::array<int, 1>{i});
+      const size_t first = out.size();
+      face_hash_.for_each_candidate(box, [&](int f) {
+        if (scratch.seen[size_t(f)] == i) return;
+        scratch.seen[size_t(f)] = i;
+        const auto& face = faces_[size_t(f)];
+        if (face[0] == i || face[1] == i || face[2] == i) return;
+        if (face_boxes_[size_t(f)].intersects(box)) out.push_back({i, f});
+      });
+      sort_by_first_shared_cell(
+          out, first, box, face_boxes_, [](const VertexFace& p) { return p.face; },
+          [i](int f) { return VertexFace{i, f}; }, scratch.keyed);
+    }
+  });
+  vertex_face_chunks_.join(vertex_faces_);
 }
 
-// Each pair once, as (lower, higher), by the lower, then as sort_by_first_shared_cell orders them.
+// Each pair once, as (lower, higher), by the lower, then as sort_by_first_shared_cell orders
+// them; in chunks of edges as find_vertex_faces.
 void CrossingGuard::find_edge_edges() {
-  edge_edges_.clear();
-  seen_.assign(edges_.size(), -1);
-  for (int e = 0; e < int(edges_.size()); ++e) {
-    // Plain names, not a structured binding: C++17 lambdas cannot capture bindings (clang rejects it).
-    const int a = edges_[size_t(e)][0];
-    const int b = edges_[size_t(e)][1];
-    const Eigen::AlignedBox3d& box = edge_boxes_[size_t(e)];
-    const size_t first = edge_edges_.size();
-    edge_hash_.for_each_candidate_above(box, e, [&](int other) {
-      if (seen_[size_t(other)] == e) return;
-      seen_[size_t(other)] = e;
-      const auto [c, d] = edges_[size_t(other)];
-      if (c == a || c == b || d == a || d == b) return;
-      if (edge_boxes_[size_t(other)].intersects(box)) edge_edges_.push_back({e, other});
-    });
-    sort_by_first_shared_cell(
-        edge_edges_, first, box, edge_boxes_, [](const EdgeEdge& p) { return p.other; },
-        [e](int other) { return EdgeEdge{e, other}; });
-  }
+  const int count = int(edges_.size());
+  const long loop = ++broad_phase_loops_;
+  edge_edge_chunks_.start(count);
+  for_each_chunk(count, [&](int chunk, int thread) {
+    QueryScratch& scratch =
+        query_scratch_.get(thread, loop, [&](QueryScratch& s) { s.seen.assign(edges_.size(), -1); });
+    std::vector<EdgeEdge>& out = edge_edge_chunks_.chunks[size_t(chunk)];
+    const auto [begin, end] = chunk_range(count, chunk);
+    for (int e = begin; e < end; ++e) {
+      // Plain names, not a structured binding: C++17 lambdas cannot capture bindings (clang rejects it).
+      const int a = edges_[size_t(e)][0];
+      const int b = edges_[size_t(e)][1];
+      const Eigen::AlignedBox3d& box = edge_boxes_[size_t(e)];
+      const size_t first = out.size();
+      edge_hash_.for_each_candidate_above(box, e, [&](int other) {
+        if (scratch.seen[size_t(other)] == e) return;
+        scratch.seen[size_t(other)] = e;
+        const auto [c, d] = edges_[size_t(other)];
+        if (c == a || c == b || d == a || d == b) return;
+        if (edge_boxes_[size_t(other)].intersects(box)) out.push_back({e, other});
+      });
+      sort_by_first_shared_cell(
+          out, first, box, edge_boxes_, [](const EdgeEdge& p) { return p.other; },
+          [e](int other) { return EdgeEdge{e, other}; }, scratch.keyed);
+    }
+  });
+  edge_edge_chunks_.join(edge_edges_);
 }
 
 std::optional<Impact> CrossingGuard::impact(const VertexFace& pair, const std::vector<Vector3d>& x,

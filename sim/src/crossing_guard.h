@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "continuous_collision.h"
+#include "parallel.h"
 #include "spatial_hash.h"
 
 namespace clothloop::sim_detail {
@@ -107,7 +108,8 @@ class CrossingGuard {
   static double median(std::vector<double>& values);  // reorders them (nth_element)
   template <class Pair, class Id, class WithId>
   void sort_by_first_shared_cell(std::vector<Pair>& pairs, size_t first, const Eigen::AlignedBox3d& query,
-                                 const std::vector<Eigen::AlignedBox3d>& boxes, Id id, WithId with_id);
+                                 const std::vector<Eigen::AlignedBox3d>& boxes, Id id, WithId with_id,
+                                 std::vector<std::array<long, 4>>& keyed) const;
   long order_cell(double v) const { return long(std::floor(v * inverse_cell_)); }
   void find_vertex_faces();
   void find_edge_edges();
@@ -156,10 +158,17 @@ class CrossingGuard {
   std::vector<double> margin_;  // m, per node: growth of its boxes at the last broad phase
   std::vector<double> extents_;  // m, scratch of the medians (median_extent)
   std::vector<Eigen::AlignedBox3d> face_boxes_, edge_boxes_;
-  std::vector<int> seen_;
   std::vector<VertexFace> vertex_faces_;
   std::vector<EdgeEdge> edge_edges_;
-  std::vector<std::array<long, 4>> keyed_;  // sort_by_first_shared_cell's scratch: cell, id
+  // The broad phase's queries run in chunks on the step threads (parallel.h).
+  struct QueryScratch {
+    std::vector<int> seen;  // per hashed box: the last query that met it
+    std::vector<std::array<long, 4>> keyed;  // sort_by_first_shared_cell's scratch: cell, id
+  };
+  ThreadScratch<QueryScratch> query_scratch_;
+  ChunkOutputs<VertexFace> vertex_face_chunks_;
+  ChunkOutputs<EdgeEdge> edge_edge_chunks_;
+  long broad_phase_loops_ = 0;
 };
 
 }  // namespace clothloop::sim_detail

@@ -36,10 +36,10 @@ bool ImplicitShear::prepare(const std::vector<double>& inverse_mass) {
   return factorised_;
 }
 
-void ImplicitShear::fill_rhs(const std::vector<Vector3d>& v, double scale, int d) {
+void ImplicitShear::fill_rhs(const std::vector<Vector3d>& v, double scale) {
   const size_t n = masses_.size();
-  rhs_.resize(Eigen::Index(n));
-  for (size_t i = 0; i < n; ++i) rhs_[Eigen::Index(i)] = masses_[i] * v[i][d] + scale * g_[i][d];
+  rhs_.resize(n);
+  for (size_t i = 0; i < n; ++i) rhs_[i] = masses_[i] * v[i] + scale * g_[i];
 }
 
 // Local step: the part of each link's relative velocity that keeps its length (shear.h); global
@@ -57,10 +57,8 @@ void ImplicitShear::damp(const std::vector<Vector3d>& x, std::vector<Vector3d>& 
     g_[size_t(s.a)] += p;
     g_[size_t(s.b)] -= p;
   }
-  for (int d = 0; d < 3; ++d) {
-    fill_rhs(v, dt_ * beta_ * stiffness_, d);
-    damping_.solve(rhs_, d, v, kinematic_);
-  }
+  fill_rhs(v, dt_ * beta_ * stiffness_);
+  damping_.solve(rhs_, v, kinematic_);
 }
 
 // Local step at the prediction y = x + dt v: d_s = L_s A_s y / |A_s y|; global step:
@@ -78,10 +76,8 @@ void ImplicitShear::push(const std::vector<Vector3d>& x, std::vector<Vector3d>& 
     g_[size_t(s.a)] += target - now;
     g_[size_t(s.b)] -= target - now;
   }
-  for (int d = 0; d < 3; ++d) {
-    fill_rhs(v, dt_ * stiffness_, d);
-    elastic_.solve(rhs_, d, v, kinematic_);
-  }
+  fill_rhs(v, dt_ * stiffness_);
+  elastic_.solve(rhs_, v, kinematic_);
 }
 
 }  // namespace clothloop::sim_detail

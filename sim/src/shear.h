@@ -66,8 +66,8 @@ class ImplicitShear {
     double rest;  // m
   };
   bool prepare(const std::vector<double>& inverse_mass);
-  /// rhs_ for coordinate d: M v + scale · Σ_s A_sᵀ g_s.
-  void fill_rhs(const std::vector<Eigen::Vector3d>& v, double scale, int d);
+  /// rhs_ = M v + scale · Σ_s A_sᵀ g_s.
+  void fill_rhs(const std::vector<Eigen::Vector3d>& v, double scale);
 
   std::vector<Spring> springs_;
   Eigen::SparseMatrix<double> L_;  // Σ A_sᵀ A_s (dimensionless)
@@ -77,7 +77,7 @@ class ImplicitShear {
   bool factorised_ = false;
   ImplicitSystem elastic_, damping_;  // weights dt² k and dt β k
   std::vector<Eigen::Vector3d> g_;    // Σ_s A_sᵀ g_s per node (m or m/s)
-  Eigen::VectorXd rhs_;
+  std::vector<Eigen::Vector3d> rhs_;  // kg·m/s
 };
 
 }  // namespace clothloop::sim_detail
