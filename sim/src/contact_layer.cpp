@@ -357,7 +357,7 @@ void ContactLayer::find_candidate_pairs(const ParticleView& p) {
   const int count = int(p.x.size());
   const long loop = ++query_loops_;
   pair_chunks_.start(count);
-  for_each_chunk(count, [&](int chunk, int thread) {
+  const auto query = [&](int chunk, int thread) {
     std::vector<int>& seen_face =
         seen_face_.get(thread, loop, [&](std::vector<int>& seen) { seen.assign(face_count, -1); });
     std::vector<Pair>& out = pair_chunks_.chunks[size_t(chunk)];
@@ -373,7 +373,8 @@ void ContactLayer::find_candidate_pairs(const ParticleView& p) {
         out.push_back({i, f, near_in_rest(i, face)});
       });
     }
-  });
+  };
+  for_each_chunk(count, query);
   pair_chunks_.join(pairs_);
   self_stats_.pairs += long(pairs_.size());
 }

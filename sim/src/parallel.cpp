@@ -20,6 +20,10 @@ namespace {
 constexpr int kMinChunk = 64;
 /// Chunks per loop at most: enough to balance two to eight threads whose chunks cost unevenly.
 constexpr int kMaxChunks = 32;
+/// Loops shorter than this run on the caller: handing out their chunks cost more than it saved
+/// (the 1,600 nodes of a 40 × 40 cloth, each query a few microseconds; docs/performance.md
+/// "Step threads"). The 4,800 edges of the crossing guard's broad phase are shared.
+constexpr int kMinParallelCount = 2048;
 /// Busy-wait rounds (about 20 µs) before a thread waits asleep for a loop to start or end.
 constexpr int kSpins = 2000;
 
@@ -166,6 +170,10 @@ std::pair<int, int> chunk_range(int count, int chunk) {
 }
 
 void for_each_chunk(int count, const std::function<void(int chunk, int thread)>& work) {
+  if (count < kMinParallelCount) {
+    for (int k = 0; k < chunk_count(count); ++k) work(k, 0);
+    return;
+  }
   step_pool().run(chunk_count(count), work);
 }
 

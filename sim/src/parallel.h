@@ -4,7 +4,8 @@
 // chunks in turn, each chunk writes an output of its own, and the caller joins the outputs in
 // chunk order. How a loop is cut depends on `count` alone, never on the thread count or on
 // which thread ran a chunk, so a joined output is the serial loop's output, bit for bit, for
-// any number of threads (tests/sim/parallel_test.cpp).
+// any number of threads (tests/sim/parallel_test.cpp). Loops of fewer than 2,048 iterations
+// run on the caller alone: handing out their chunks costs more than it saves.
 #pragma once
 
 #include <array>

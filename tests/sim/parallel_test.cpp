@@ -77,11 +77,12 @@ TEST(StepThreads, CountsOutsideOneToEightAreRefused) {
   EXPECT_THROW(set_step_threads(sim_detail::kMaxStepThreads + 1), InputError);
 }
 
-/// A 24 × 24 cloth dropped in a heap and settled: the self-collision broad phases and the
+/// A 30 × 30 cloth dropped in a heap and settled: the self-collision broad phases and the
 /// crossing guard run on every step.
 ClothState dropped_heap() {
   Scene scene = default_scene();
-  scene.cloth.resolution = {24, 24};
+  scene.cloth.resolution = {30, 30};  // 2,581 edges: the guard shares them out
+  scene.sim.settle_max_time = 0.5;    // s: the heap need not come to rest
   auto sim = make_simulator(scene, flat_cloth(scene, 0.0));
   crumple(*sim, scene, 1, 7);
   return sim->state();
