@@ -1,5 +1,7 @@
 #include "parallel.h"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
@@ -33,6 +35,14 @@ inline void pause() {
 #endif
 }
 
+/// The cores this process may run on (its affinity: what Slurm or taskset gave it), not the
+/// machine's.
+int usable_cores() {
+  cpu_set_t cores;
+  if (sched_getaffinity(0, sizeof(cores), &cores) == 0) return CPU_COUNT(&cores);
+  return int(std::thread::hardware_concurrency());
+}
+
 int threads_from_environment() {
   const char* text = std::getenv("CLOTHLOOP_THREADS");
   if (text && *text) {
@@ -43,7 +53,7 @@ int threads_from_environment() {
                        std::to_string(sim_detail::kMaxStepThreads));
     return int(value);
   }
-  return int(std::clamp(std::thread::hardware_concurrency(), 1u, 4u));
+  return std::clamp(usable_cores(), 1, 4);
 }
 
 std::atomic<int>& configured_threads() {

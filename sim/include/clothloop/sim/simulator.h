@@ -48,8 +48,8 @@ std::unique_ptr<ClothSimulator> make_simulator(const Scene& scene, const ClothSt
 
 /// Threads a Bullet step may use for its self-collision broad phases (the process's, for every
 /// simulator). Results are the same, bit for bit, for any count: a work split of its own
-/// (docs/performance.md "Threads"). Default: the environment variable CLOTHLOOP_THREADS, else
-/// the machine's cores, at most 4. InputError outside 1..8 (and for a malformed
+/// (docs/performance.md "Step threads"). Default: the environment variable CLOTHLOOP_THREADS,
+/// else the cores this process may run on, at most 4. InputError outside 1..8 (and for a malformed
 /// CLOTHLOOP_THREADS, on first use).
 void set_step_threads(int threads);
 int step_threads();
