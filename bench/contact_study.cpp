@@ -197,6 +197,10 @@ int pull_and_settle(int argc, char** argv) {
       std::printf("  guard: %ld broad phases in %ld steps, %ld vertex-face + %ld edge-edge pairs per broad phase\n",
                   guard.broad_phases, guard.steps, guard.vertex_face_pairs / std::max(1L, guard.broad_phases),
                   guard.edge_edge_pairs / std::max(1L, guard.broad_phases));
+      const sim_detail::SelfContactStats& self = layer->self_contact_stats();
+      std::printf("  passes: %ld broad phases in %ld steps, %.0f pairs kept and %.0f taken per step\n",
+                  self.broad_phases, guard.steps, double(self.kept_pairs) / std::max(1L, guard.steps),
+                  double(self.pairs) / std::max(1L, guard.steps));
     }
   }
   if (durations.empty()) return 2;

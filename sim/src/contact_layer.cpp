@@ -144,7 +144,9 @@ ContactLayer::ContactLayer(std::vector<std::array<int, 3>> faces, std::vector<Ve
       params_(params),
       face_hash_(cell_size),
       guard_(faces_, cell_size, params.guard_tolerance * params.layer_distance,
-             params.guard_separation * params.layer_distance, params.guard_friction ? params.cloth_friction : 0.0) {}
+             params.guard_separation * params.layer_distance, params.guard_friction ? params.cloth_friction : 0.0) {
+  guard_.set_minimum_margin(params_.broad_phase_margin);
+}
 
 bool ContactLayer::near_in_rest(int node, const std::array<int, 3>& face) const {
   const double limit = kNearRestCells * cell_size_;
@@ -327,34 +329,87 @@ void ContactLayer::check_cell_range(const ParticleView& p) const {
   check(p.x_start);
 }
 
-// Broad phase: a spatial hash of every face's swept box (start and end of the step, grown by
-// the layer distance), queried with every node's swept box; pairs whose boxes do not overlap
-// are dropped here. The boxes sweep the motion relative to the step's frame (spatial_hash.h,
+// This step's pairs: those whose boxes overlap, a node's swept box (its start and end of the
+// step) and a face's swept box grown by the layer distance, in the step's frame (spatial_hash.h,
 // StepFrame), which finds the same pairs as the world's and keeps the boxes of a cloth falling
-// as a whole small.
+// as a whole small. They are taken from the pairs kept across steps (a superset while every
+// node stays within its margin), found again when a node has left it: a cloth at rest keeps
+// them for many steps. In the order of their ids, they are the same whenever that ran.
 void ContactLayer::find_candidate_pairs(const ParticleView& p) {
   const double h = params_.layer_distance;
   check_cell_range(p);  // after this, every hash cell index fits a long with room to spare
   const StepFrame frame = step_frame(p.x_start, p.x, CrossingGuard::kMinimumMargin, frame_scratch_);
-  const auto at_start = [&](size_t k) -> Vector3d { return p.x_start[k] - frame.start; };
-  const auto at_end = [&](size_t k) -> Vector3d { return p.x[k] - frame.end; };
-  const size_t face_count = faces_.size();
-  face_boxes_.resize(face_count);
-  for (size_t f = 0; f < face_count; ++f) {
+  if (!kept_pairs_cover(p, frame)) find_kept_pairs(p, frame);
+  const size_t n = p.x.size();
+  node_boxes_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    node_boxes_[i] = Eigen::AlignedBox3d(p.x[i] - frame.end);
+    node_boxes_[i].extend(p.x_start[i] - frame.start);
+  }
+  face_boxes_.resize(faces_.size());
+  for (size_t f = 0; f < faces_.size(); ++f) {
     Eigen::AlignedBox3d box;
-    for (int k : faces_[f]) {
-      box.extend(at_end(size_t(k)));
-      box.extend(at_start(size_t(k)));
-    }
+    for (int k : faces_[f]) box.extend(node_boxes_[size_t(k)]);
     box.min().array() -= h;
     box.max().array() += h;
     face_boxes_[f] = box;
   }
-  face_hash_.build(face_boxes_);
+  pairs_.clear();
+  for (const Pair& pair : kept_pairs_)
+    if (face_boxes_[size_t(pair.face)].intersects(node_boxes_[size_t(pair.node)])) pairs_.push_back(pair);
+  self_stats_.pairs += long(pairs_.size());
+  self_stats_.kept_pairs += long(kept_pairs_.size());
+}
+
+// True if every node's start and end of the step lie within its margin of its reference, in the
+// step's frame: then every box of this step lies inside the kept box.
+bool ContactLayer::kept_pairs_cover(const ParticleView& p, const StepFrame& frame) const {
+  if (pair_reference_.size() != p.x.size() || pair_reference_moving_ != frame.moving) return false;
+  for (size_t i = 0; i < p.x.size(); ++i) {
+    const double slack2 = pair_margin_[i] * pair_margin_[i];
+    if ((p.x[i] - frame.end - pair_reference_[i]).squaredNorm() > slack2 ||
+        (p.x_start[i] - frame.start - pair_reference_[i]).squaredNorm() > slack2)
+      return false;
+  }
+  return true;
+}
+
+// The kept pairs: a spatial hash of the faces' kept boxes, queried with the nodes'. A node's
+// margin is its step's motion twice over (the next step may go as far again), at least
+// broad_phase_margin, as the crossing guard's (crossing_guard.h).
+void ContactLayer::find_kept_pairs(const ParticleView& p, const StepFrame& frame) {
+  const size_t n = p.x.size();
+  pair_reference_.resize(n);
+  pair_margin_.resize(n);
+  kept_node_boxes_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    pair_reference_[i] = p.x[i] - frame.end;
+    pair_margin_[i] =
+        std::max(params_.broad_phase_margin, 2 * (pair_reference_[i] - (p.x_start[i] - frame.start)).norm());
+    kept_node_boxes_[i] = Eigen::AlignedBox3d(pair_reference_[i]);
+    kept_node_boxes_[i].min().array() -= pair_margin_[i];
+    kept_node_boxes_[i].max().array() += pair_margin_[i];
+  }
+  pair_reference_moving_ = frame.moving;
+  const size_t face_count = faces_.size();
+  kept_face_boxes_.resize(face_count);
+  for (size_t f = 0; f < face_count; ++f) {
+    Eigen::AlignedBox3d box;
+    double grow = 0;
+    for (int k : faces_[f]) {
+      box.extend(pair_reference_[size_t(k)]);
+      grow = std::max(grow, pair_margin_[size_t(k)]);
+    }
+    box.min().array() -= params_.layer_distance + grow;
+    box.max().array() += params_.layer_distance + grow;
+    kept_face_boxes_[f] = box;
+  }
+  face_hash_.build(kept_face_boxes_);
+  ++self_stats_.broad_phases;
 
   // The nodes' queries in chunks on the step threads (parallel.h): joined in chunk order, the
   // pairs are those of one loop over the nodes.
-  const int count = int(p.x.size());
+  const int count = int(n);
   const long loop = ++query_loops_;
   pair_chunks_.start(count);
   const auto query = [&](int chunk, int thread) {
@@ -363,20 +418,20 @@ void ContactLayer::find_candidate_pairs(const ParticleView& p) {
     std::vector<Pair>& out = pair_chunks_.chunks[size_t(chunk)];
     const auto [begin, end] = chunk_range(count, chunk);
     for (int i = begin; i < end; ++i) {
-      Eigen::AlignedBox3d box(at_end(size_t(i)));
-      box.extend(at_start(size_t(i)));
+      const Eigen::AlignedBox3d& box = kept_node_boxes_[size_t(i)];
+      const auto first = std::ptrdiff_t(out.size());
       face_hash_.for_each_candidate(box, [&](int f) {
         const auto& face = faces_[size_t(f)];
         if (seen_face[size_t(f)] == i || face[0] == i || face[1] == i || face[2] == i) return;
         seen_face[size_t(f)] = i;
-        if (!face_boxes_[size_t(f)].intersects(box)) return;
+        if (!kept_face_boxes_[size_t(f)].intersects(box)) return;
         out.push_back({i, f, near_in_rest(i, face)});
       });
+      std::sort(out.begin() + first, out.end());
     }
   };
   for_each_chunk(count, query);
-  pair_chunks_.join(pairs_);
-  self_stats_.pairs += long(pairs_.size());
+  pair_chunks_.join(kept_pairs_);
 }
 
 namespace {

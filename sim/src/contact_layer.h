@@ -65,6 +65,10 @@ struct ContactParams {
   /// solves with every node in contact sliding along its contacts; 0: off.
   int contact_stretch_iterations = 0;
   double contact_stretch_tolerance = 0.05;
+  /// m: the smallest growth of the boxes of the broad phases kept across steps (the passes'
+  /// node–face pairs and the crossing guard's). It sets how often they run, never what the
+  /// step does: each step takes exactly its pairs from them, in the order of their ids.
+  double broad_phase_margin = 0.001;
 };
 
 /// Node positions at the start and end of a step, velocities, inverse masses (0 = held).
@@ -114,6 +118,8 @@ using StageObserver = std::function<void(ContactStage, const std::vector<Eigen::
 /// What the self-collision passes did so far (for measurements).
 struct SelfContactStats {
   long pairs = 0;            ///< candidate node–face pairs, summed over steps
+  long broad_phases = 0;     ///< times the pairs kept across steps were found again
+  long kept_pairs = 0;       ///< pairs kept across steps, summed over steps
   long corrections = 0;      ///< violations corrected, summed over passes
   long crossings_undone = 0;  ///< of them, crossings of a face undone
   long tangled = 0;          ///< of them, pairs counted as tangled
@@ -159,8 +165,17 @@ class ContactLayer {
   const StretchStats& contact_stretch_stats() const { return contact_stretch_stats_; }
 
   /// The backend replaced the positions (a restored state): the crossing guard looks for
-  /// intersecting triangles again on the next step.
-  void positions_replaced() { guard_.positions_replaced(); }
+  /// intersecting triangles again on the next step, and the broad phases start anew.
+  void positions_replaced() {
+    guard_.positions_replaced();
+    pair_reference_.clear();
+  }
+  /// ContactParams::broad_phase_margin (m), for the passes' pairs and the guard's.
+  void set_broad_phase_margin(double margin) {
+    params_.broad_phase_margin = margin;
+    guard_.set_minimum_margin(margin);
+    pair_reference_.clear();
+  }
 
   /// While the cloth touches the table at its edge (part of it may hang over), alternates
   /// `rounds` passes over the structural `links` (distance projections) with the
@@ -187,6 +202,7 @@ class ContactLayer {
   struct Pair {
     int node, face;
     bool near_in_rest;  // within kNearRestCells edge lengths in the flat cloth
+    bool operator<(const Pair& o) const { return node != o.node ? node < o.node : face < o.face; }
   };
   /// Node–face pairs this close in the flat cloth only repel on their current side: after a
   /// tight fold their history is unreliable, and forcing it fights the links (blow-ups).
@@ -198,6 +214,8 @@ class ContactLayer {
   bool is_tangled(const Pair& pair) const;
   void update_tangles();
   void find_candidate_pairs(const ParticleView& p);
+  bool kept_pairs_cover(const ParticleView& p, const StepFrame& frame) const;
+  void find_kept_pairs(const ParticleView& p, const StepFrame& frame);
   /// SimulationError if a position is not finite or so far out its hash cell overflows.
   void check_cell_range(const ParticleView& p) const;
   void resolve_self_collisions(ParticleView& p);
@@ -226,13 +244,21 @@ class ContactLayer {
   double cell_size_;
   ContactParams params_;
   // scratch reused across steps
-  std::vector<Eigen::AlignedBox3d> face_boxes_;
+  std::vector<Eigen::AlignedBox3d> node_boxes_, face_boxes_;  // this step's swept boxes
   std::vector<double> frame_scratch_;  // step_frame's
   std::vector<Eigen::Vector3d> before_self_;  // positions before the self-collision passes
   SpatialHash face_hash_;
   CrossingGuard guard_;
-  std::vector<Pair> pairs_;
-  ChunkOutputs<Pair> pair_chunks_;  // find_candidate_pairs' queries run in chunks (parallel.h)
+  // The node–face pairs kept across steps (find_kept_pairs), sorted by node, then face: those
+  // whose boxes around the nodes' reference positions (pair_reference_, in the frame of the
+  // step that found them) overlap, each node's grown by its margin, each face's by the layer
+  // distance and its nodes' largest margin. pairs_: this step's, taken from them.
+  std::vector<Pair> kept_pairs_, pairs_;
+  std::vector<Eigen::Vector3d> pair_reference_;
+  std::vector<double> pair_margin_;  // m, per node
+  bool pair_reference_moving_ = false;
+  std::vector<Eigen::AlignedBox3d> kept_node_boxes_, kept_face_boxes_;
+  ChunkOutputs<Pair> pair_chunks_;  // find_kept_pairs' queries run in chunks (parallel.h)
   ThreadScratch<std::vector<int>> seen_face_;  // per face: the last node whose query met it
   long query_loops_ = 0;
   std::vector<char> touched_, on_table_;

@@ -30,7 +30,6 @@ CrossingGuard::CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_
       separation_(separation),
       friction_(friction),
       cell_size_(cell_size),
-      inverse_cell_(1.0 / cell_size),
       face_hash_(cell_size),
       edge_hash_(cell_size) {
   std::map<std::array<int, 2>, int> edge_index;  // ordered: edge numbering is deterministic
@@ -83,7 +82,7 @@ void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::v
 }
 
 // Each node's room: its step's own motion twice over (the next step may go as far again) and
-// at least kMinimumMargin, so a settling cloth keeps its pairs for many steps while a falling
+// at least the minimum margin, so a settling cloth keeps its pairs for many steps while a falling
 // part does not widen the boxes of the parts at rest.
 // Reference positions and motions are taken in the step's frame (spatial_hash.h, StepFrame).
 void CrossingGuard::set_margins(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
@@ -91,7 +90,7 @@ void CrossingGuard::set_margins(const std::vector<Vector3d>& x, const std::vecto
   margin_.resize(x.size());
   for (size_t i = 0; i < x.size(); ++i) {
     reference_[i] = x[i] - frame_.end;
-    margin_[i] = tolerance_ + std::max(kMinimumMargin, 2 * (reference_[i] - (x_start[i] - frame_.start)).norm());
+    margin_[i] = tolerance_ + std::max(minimum_margin_, 2 * (reference_[i] - (x_start[i] - frame_.start)).norm());
   }
   reference_moving_ = frame_.moving;
 }
@@ -126,29 +125,8 @@ double CrossingGuard::median(std::vector<double>& values) {
   return *middle;
 }
 
-// The pairs of one query (from `first` on) in a fixed order whatever the hash's cells: by the
-// first cell of edge length (in x, y, z order) the two boxes share, then by id. That is the order
-// in which a hash of such cells finds them (the broad phase before issue 13, when hash
-// collisions do not intervene), so the corrections, made pair after pair, stay as they were.
-template <class Pair, class Id, class WithId>
-void CrossingGuard::sort_by_first_shared_cell(std::vector<Pair>& pairs, size_t first,
-                                              const Eigen::AlignedBox3d& query,
-                                              const std::vector<Eigen::AlignedBox3d>& boxes, Id id,
-                                              WithId with_id, std::vector<std::array<long, 4>>& keyed) const {
-  keyed.clear();
-  for (size_t k = first; k < pairs.size(); ++k) {
-    const long other = id(pairs[k]);
-    const Eigen::AlignedBox3d& box = boxes[size_t(other)];
-    keyed.push_back({std::max(order_cell(query.min().x()), order_cell(box.min().x())),
-                     std::max(order_cell(query.min().y()), order_cell(box.min().y())),
-                     std::max(order_cell(query.min().z()), order_cell(box.min().z())), other});
-  }
-  std::sort(keyed.begin(), keyed.end());
-  for (size_t k = 0; k < keyed.size(); ++k) pairs[first + k] = with_id(int(keyed[k][3]));
-}
-
-// Pairs by node, then as sort_by_first_shared_cell orders them. The nodes are queried in
-// chunks on the step threads (parallel.h); joined in chunk order, the pairs are the same.
+// Pairs by node, then by face. The nodes are queried in chunks on the step threads
+// (parallel.h); joined in chunk order, the pairs are the same.
 void CrossingGuard::find_vertex_faces() {
   const int count = int(reference_.size());
   const long loop = ++broad_phase_loops_;
@@ -160,7 +138,7 @@ void CrossingGuard::find_vertex_faces() {
     const auto [begin, end] = chunk_range(count, chunk);
     for (int i = begin; i < end; ++i) {
       const Eigen::AlignedBox3d box = box_of(std::array<int, 1>{i});
-      const size_t first = out.size();
+      const auto first = std::ptrdiff_t(out.size());
       face_hash_.for_each_candidate(box, [&](int f) {
         if (scratch.seen[size_t(f)] == i) return;
         scratch.seen[size_t(f)] = i;
@@ -168,16 +146,14 @@ void CrossingGuard::find_vertex_faces() {
         if (face[0] == i || face[1] == i || face[2] == i) return;
         if (face_boxes_[size_t(f)].intersects(box)) out.push_back({i, f});
       });
-      sort_by_first_shared_cell(
-          out, first, box, face_boxes_, [](const VertexFace& p) { return p.face; },
-          [i](int f) { return VertexFace{i, f}; }, scratch.keyed);
+      std::sort(out.begin() + first, out.end());
     }
   });
   vertex_face_chunks_.join(vertex_faces_);
 }
 
-// Each pair once, as (lower, higher), by the lower, then as sort_by_first_shared_cell orders
-// them; in chunks of edges as find_vertex_faces.
+// Each pair once, as (lower, higher), by the lower, then by the higher; in chunks of edges as
+// find_vertex_faces.
 void CrossingGuard::find_edge_edges() {
   const int count = int(edges_.size());
   const long loop = ++broad_phase_loops_;
@@ -192,7 +168,7 @@ void CrossingGuard::find_edge_edges() {
       const int a = edges_[size_t(e)][0];
       const int b = edges_[size_t(e)][1];
       const Eigen::AlignedBox3d& box = edge_boxes_[size_t(e)];
-      const size_t first = out.size();
+      const auto first = std::ptrdiff_t(out.size());
       edge_hash_.for_each_candidate_above(box, e, [&](int other) {
         if (scratch.seen[size_t(other)] == e) return;
         scratch.seen[size_t(other)] = e;
@@ -200,9 +176,7 @@ void CrossingGuard::find_edge_edges() {
         if (c == a || c == b || d == a || d == b) return;
         if (edge_boxes_[size_t(other)].intersects(box)) out.push_back({e, other});
       });
-      sort_by_first_shared_cell(
-          out, first, box, edge_boxes_, [](const EdgeEdge& p) { return p.other; },
-          [e](int other) { return EdgeEdge{e, other}; }, scratch.keyed);
+      std::sort(out.begin() + first, out.end());
     }
   });
   edge_edge_chunks_.join(edge_edges_);
@@ -320,11 +294,12 @@ bool CrossingGuard::candidates_cover(const std::vector<Vector3d>& x, const std::
   return true;
 }
 
-// The broad phase again if a node left its margin; then every pair must be looked at.
+// The broad phase again if a node left its margin. The rounds still look only at pairs with a
+// changed node: a pair none of whose nodes changed since it was last looked at (while it was
+// among the candidates, if it touched) cannot have started to cross. So when the broad phase
+// runs changes nothing.
 void CrossingGuard::update_candidates(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
-  if (candidates_cover(x, x_start)) return;
-  find_candidates(x, x_start);
-  changed_.assign(x.size(), 1);
+  if (!candidates_cover(x, x_start)) find_candidates(x, x_start);
 }
 
 // Rounds over the candidate pairs, each pair looked at only if one of its nodes changed in the

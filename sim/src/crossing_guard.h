@@ -62,6 +62,14 @@ class CrossingGuard {
   CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_size, double tolerance, double separation,
                 double friction = 0.0);
   void set_friction(double friction) { friction_ = friction; }
+  /// The smallest growth of the broad phase's boxes beyond the tolerance (m; kMinimumMargin by
+  /// default). It sets how often the broad phase runs, never what the guard does: the pairs
+  /// are corrected in the order of their ids, and a pair whose boxes overlap but which does not
+  /// touch is passed over.
+  void set_minimum_margin(double margin) {
+    minimum_margin_ = margin;
+    reference_.clear();
+  }
 
   /// Corrects the end-of-step positions x (x_start at the start) so no vertex–face or edge–edge
   /// pair passes through each other. Nodes of inverse mass 0 are held (the gripper moves them);
@@ -94,9 +102,11 @@ class CrossingGuard {
  private:
   struct VertexFace {
     int node, face;
+    bool operator<(const VertexFace& o) const { return node != o.node ? node < o.node : face < o.face; }
   };
   struct EdgeEdge {
-    int edge, other;
+    int edge, other;  // edge < other
+    bool operator<(const EdgeEdge& o) const { return edge != o.edge ? edge < o.edge : other < o.other; }
   };
   void find_tangled_nodes(const std::vector<Eigen::Vector3d>& x_start);
   void find_candidates(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start);
@@ -106,11 +116,6 @@ class CrossingGuard {
   Eigen::AlignedBox3d box_of(const std::array<int, N>& nodes) const;
   double median_extent(const std::vector<Eigen::AlignedBox3d>& boxes);
   static double median(std::vector<double>& values);  // reorders them (nth_element)
-  template <class Pair, class Id, class WithId>
-  void sort_by_first_shared_cell(std::vector<Pair>& pairs, size_t first, const Eigen::AlignedBox3d& query,
-                                 const std::vector<Eigen::AlignedBox3d>& boxes, Id id, WithId with_id,
-                                 std::vector<std::array<long, 4>>& keyed) const;
-  long order_cell(double v) const { return long(std::floor(v * inverse_cell_)); }
   void find_vertex_faces();
   void find_edge_edges();
   int find_zone(int node);
@@ -142,7 +147,7 @@ class CrossingGuard {
   std::vector<std::array<int, 2>> edges_;       // unique, a < b
   double tolerance_, separation_, friction_;
   double cell_size_;  // m, the smallest cell of the broad phase (the typical edge length)
-  double inverse_cell_;  // 1 / cell_size_, as the spatial hash computes it
+  double minimum_margin_ = kMinimumMargin;
 
   SpatialHash face_hash_, edge_hash_;
   int steps_to_tangle_check_ = 0;
@@ -158,12 +163,13 @@ class CrossingGuard {
   std::vector<double> margin_;  // m, per node: growth of its boxes at the last broad phase
   std::vector<double> extents_;  // m, scratch of the medians (median_extent)
   std::vector<Eigen::AlignedBox3d> face_boxes_, edge_boxes_;
+  // The pairs whose boxes overlap, in ascending order of (node, face) and of (edge, other): the
+  // order the corrections are made in, which the boxes therefore do not change.
   std::vector<VertexFace> vertex_faces_;
   std::vector<EdgeEdge> edge_edges_;
   // The broad phase's queries run in chunks on the step threads (parallel.h).
   struct QueryScratch {
     std::vector<int> seen;  // per hashed box: the last query that met it
-    std::vector<std::array<long, 4>> keyed;  // sort_by_first_shared_cell's scratch: cell, id
   };
   ThreadScratch<QueryScratch> query_scratch_;
   ChunkOutputs<VertexFace> vertex_face_chunks_;
