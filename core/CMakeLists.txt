@@ -1,5 +1,5 @@
 # clothloop_core: plain data shared by every module (mesh, camera, scene, errors, files).
-# clothloop_image_io: depth and colour images on disk (OpenCV codecs).
+# clothloop_image_io: depth and colour images on disk (libpng and libtiff).
 
 # The default scene is compiled in so `clothloop run` needs no file.
 set(default_scene ${PROJECT_SOURCE_DIR}/scenes/default.yaml)
@@ -26,7 +26,7 @@ target_include_directories(clothloop_core
   PRIVATE ${generated})
 target_link_libraries(clothloop_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
 
-add_library(clothloop_image_io src/depth_image.cpp)
+add_library(clothloop_image_io src/depth_image.cpp src/image_codecs.cpp)
 target_include_directories(clothloop_image_io
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(clothloop_image_io PUBLIC clothloop_core opencv_core PRIVATE opencv_imgcodecs)
+target_link_libraries(clothloop_image_io PUBLIC clothloop_core opencv_core PRIVATE PkgConfig::PNG PkgConfig::TIFF)

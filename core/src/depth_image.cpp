@@ -3,11 +3,11 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <opencv2/imgcodecs.hpp>
 
 #include "clothloop/core/camera.h"
 #include "clothloop/core/errors.h"
 #include "clothloop/core/files.h"
+#include "image_codecs.h"
 
 namespace clothloop {
 namespace {
@@ -48,10 +48,12 @@ std::array<uint32_t, 2> tiff_size(const std::string& b) {
   return size;
 }
 
+bool is_png(const std::string& b) { return b.size() >= 8 && b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0; }
+
 /// Width and height an image header claims, read before decoding, so a header claiming
 /// 100000 x 100000 is refused before anything that size is allocated. {0, 0}: unknown.
 std::array<uint32_t, 2> claimed_size(const std::string& b) {
-  if (b.size() >= 24 && b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0 && b.compare(12, 4, "IHDR") == 0)
+  if (b.size() >= 24 && is_png(b) && b.compare(12, 4, "IHDR") == 0)
     return {big_endian(b, 16, 4), big_endian(b, 20, 4)};
   if (b.size() >= 8) return tiff_size(b);
   return {0, 0};
@@ -73,13 +75,7 @@ cv::Mat1f read_depth_image(const std::filesystem::path& path) {
   if (claimed[0] == 0 && claimed[1] == 0)
     throw InputError(name + ": not a readable depth image (PNG or TIFF)");
   check_image_size(name, claimed[0], claimed[1]);
-  cv::Mat raw;
-  try {
-    raw = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {  // a corrupt body the header did not reveal
-    throw InputError(name + ": not a readable image (" + e.msg + ")");
-  }
-  if (raw.empty()) throw InputError(name + ": not a readable image");
+  const cv::Mat raw = is_png(bytes) ? image_codecs::decode_png(bytes, name) : image_codecs::decode_tiff(bytes, name);
   check_image_size(name, uint64_t(raw.cols), uint64_t(raw.rows));
   if (raw.channels() != 1)
     throw InputError(name + ": depth image must have one channel, found " +
@@ -112,7 +108,7 @@ void write_depth_image(const std::filesystem::path& path, const cv::Mat1f& depth
   const std::filesystem::path temporary = temporary_beside(path);
   bool ok;
   if (is_tiff(path)) {
-    ok = cv::imwrite(temporary.string(), depth_m);
+    ok = image_codecs::write_tiff(temporary, depth_m);
   } else {
     cv::Mat_<uint16_t> mm(depth_m.rows, depth_m.cols);
     for (int r = 0; r < depth_m.rows; ++r)
@@ -120,7 +116,7 @@ void write_depth_image(const std::filesystem::path& path, const cv::Mat1f& depth
         const float m = depth_m(r, c);
         mm(r, c) = (std::isfinite(m) && m > 0) ? uint16_t(std::lround(std::min(m * 1000.0f, 65535.0f))) : 0;
       }
-    ok = cv::imwrite(temporary.string(), mm);
+    ok = image_codecs::write_png(temporary, mm);
   }
   if (!ok) throw std::runtime_error("cannot write " + path.string());
   commit_temporary(temporary, path);
@@ -128,7 +124,7 @@ void write_depth_image(const std::filesystem::path& path, const cv::Mat1f& depth
 
 void write_image(const std::filesystem::path& path, const cv::Mat& image) {
   const std::filesystem::path temporary = temporary_beside(path);
-  if (!cv::imwrite(temporary.string(), image)) throw std::runtime_error("cannot write " + path.string());
+  if (!image_codecs::write_png(temporary, image)) throw std::runtime_error("cannot write " + path.string());
   commit_temporary(temporary, path);
 }
 

@@ -15,7 +15,7 @@ cv::Mat1f read_depth_image(const std::filesystem::path& path);
 /// chosen by the extension; atomic.
 void write_depth_image(const std::filesystem::path& path, const cv::Mat1f& depth_m);
 
-/// Writes an 8-bit BGR or grey image (PNG) atomically.
+/// Writes an 8-bit BGR or grey image as PNG (whatever the extension), atomically.
 void write_image(const std::filesystem::path& path, const cv::Mat& image);
 
 }  // namespace clothloop

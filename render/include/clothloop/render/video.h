@@ -8,7 +8,7 @@
 
 namespace clothloop {
 
-/// Writes an MP4 video through OpenCV's FFmpeg backend, preferring H.264 ('avc1') and falling
+/// Writes an MP4 video through FFmpeg's libraries, preferring H.264 ('avc1', libx264) and falling
 /// back to MPEG-4 part 2 ('mp4v', logging a spdlog warning) when H.264 cannot be opened.
 /// The file is written under a temporary name beside `path` and renamed by finish(), so an
 /// interrupted run never leaves a half-written video; a recorder destroyed without finish()
@@ -35,9 +35,11 @@ class VideoRecorder {
 
  private:
   struct Writer;
+  void open();  // the encoder, the stream and the file's header
   std::unique_ptr<Writer> writer_;
   std::filesystem::path path_, temporary_;
   cv::Size size_, encoded_size_;
+  double fps_;
   std::string codec_;
   int frames_ = 0;
   bool finished_ = false;
