@@ -42,7 +42,7 @@ struct PngHeader {
   int channels = 0, bit_depth = 0;
 };
 
-bool png_read_header(png_structp png, png_infop info, PngHeader* header) {
+bool read_png_header(png_structp png, png_infop info, PngHeader* header) {
   if (setjmp(png_jmpbuf(png))) return false;
   png_read_info(png, info);
   png_set_expand(png);  // palette → BGR, grey below 8 bits → 8, tRNS → alpha
@@ -56,14 +56,14 @@ bool png_read_header(png_structp png, png_infop info, PngHeader* header) {
   return true;
 }
 
-bool png_read_rows(png_structp png, png_infop info, png_bytepp rows) {
+bool read_png_rows(png_structp png, png_infop info, png_bytepp rows) {
   if (setjmp(png_jmpbuf(png))) return false;
   png_read_image(png, rows);
   png_read_end(png, info);
   return true;
 }
 
-bool png_write_rows(png_structp png, png_infop info, std::FILE* file, const cv::Mat& image, png_bytepp rows) {
+bool write_png_rows(png_structp png, png_infop info, std::FILE* file, const cv::Mat& image, png_bytepp rows) {
   if (setjmp(png_jmpbuf(png))) return false;
   png_init_io(png, file);
   const int colour = image.channels() == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY;
@@ -161,13 +161,13 @@ cv::Mat decode_png(const std::string& bytes, const std::string& name) {
   PngHeader header;
   cv::Mat image;
   std::vector<png_bytep> rows;
-  bool ok = png_read_header(png, info, &header);
+  bool ok = read_png_header(png, info, &header);
   if (ok) {
     image.create(int(header.height), int(header.width),
                  CV_MAKETYPE(header.bit_depth == 16 ? CV_16U : CV_8U, header.channels));
     rows.resize(size_t(image.rows));
     for (int r = 0; r < image.rows; ++r) rows[size_t(r)] = image.ptr(r);
-    ok = png_read_rows(png, info, rows.data());
+    ok = read_png_rows(png, info, rows.data());
   }
   png_destroy_read_struct(&png, &info, nullptr);
   if (!ok) throw InputError(name + ": not a readable image (PNG: " + error + ")");
@@ -219,7 +219,7 @@ bool write_png(const std::filesystem::path& path, const cv::Mat& image) {
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   std::vector<png_bytep> rows(size_t(image.rows));
   for (int r = 0; r < image.rows; ++r) rows[size_t(r)] = const_cast<png_bytep>(image.ptr(r));
-  bool ok = info && png_write_rows(png, info, file, image, rows.data());
+  bool ok = info && write_png_rows(png, info, file, image, rows.data());
   png_destroy_write_struct(&png, &info);
   ok = std::fclose(file) == 0 && ok;
   return ok;

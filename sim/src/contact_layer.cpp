@@ -339,7 +339,7 @@ void ContactLayer::find_candidate_pairs(const ParticleView& p) {
   const double h = params_.layer_distance;
   check_cell_range(p);  // after this, every hash cell index fits a long with room to spare
   const StepFrame frame = step_frame(p.x_start, p.x, CrossingGuard::kMinimumMargin, frame_scratch_);
-  if (!kept_pairs_cover(p, frame)) find_kept_pairs(p, frame);
+  if (!pair_references_.cover(p.x_start, p.x, frame)) find_kept_pairs(p, frame);
   const size_t n = p.x.size();
   node_boxes_.resize(n);
   for (size_t i = 0; i < n; ++i) {
@@ -361,44 +361,26 @@ void ContactLayer::find_candidate_pairs(const ParticleView& p) {
   self_stats_.kept_pairs += long(kept_pairs_.size());
 }
 
-// True if every node's start and end of the step lie within its margin of its reference, in the
-// step's frame: then every box of this step lies inside the kept box.
-bool ContactLayer::kept_pairs_cover(const ParticleView& p, const StepFrame& frame) const {
-  if (pair_reference_.size() != p.x.size() || pair_reference_moving_ != frame.moving) return false;
-  for (size_t i = 0; i < p.x.size(); ++i) {
-    const double slack2 = pair_margin_[i] * pair_margin_[i];
-    if ((p.x[i] - frame.end - pair_reference_[i]).squaredNorm() > slack2 ||
-        (p.x_start[i] - frame.start - pair_reference_[i]).squaredNorm() > slack2)
-      return false;
-  }
-  return true;
-}
-
-// The kept pairs: a spatial hash of the faces' kept boxes, queried with the nodes'. A node's
-// margin is its step's motion twice over (the next step may go as far again), at least
-// broad_phase_margin, as the crossing guard's (crossing_guard.h).
+// The kept pairs: a spatial hash of the faces' kept boxes, queried with the nodes'.
 void ContactLayer::find_kept_pairs(const ParticleView& p, const StepFrame& frame) {
   const size_t n = p.x.size();
-  pair_reference_.resize(n);
-  pair_margin_.resize(n);
+  pair_references_.take(p.x_start, p.x, frame, params_.broad_phase_margin);
+  const std::vector<Vector3d>& reference = pair_references_.position;
+  const std::vector<double>& margin = pair_references_.margin;
   kept_node_boxes_.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    pair_reference_[i] = p.x[i] - frame.end;
-    pair_margin_[i] =
-        std::max(params_.broad_phase_margin, 2 * (pair_reference_[i] - (p.x_start[i] - frame.start)).norm());
-    kept_node_boxes_[i] = Eigen::AlignedBox3d(pair_reference_[i]);
-    kept_node_boxes_[i].min().array() -= pair_margin_[i];
-    kept_node_boxes_[i].max().array() += pair_margin_[i];
+    kept_node_boxes_[i] = Eigen::AlignedBox3d(reference[i]);
+    kept_node_boxes_[i].min().array() -= margin[i];
+    kept_node_boxes_[i].max().array() += margin[i];
   }
-  pair_reference_moving_ = frame.moving;
   const size_t face_count = faces_.size();
   kept_face_boxes_.resize(face_count);
   for (size_t f = 0; f < face_count; ++f) {
     Eigen::AlignedBox3d box;
     double grow = 0;
     for (int k : faces_[f]) {
-      box.extend(pair_reference_[size_t(k)]);
-      grow = std::max(grow, pair_margin_[size_t(k)]);
+      box.extend(reference[size_t(k)]);
+      grow = std::max(grow, margin[size_t(k)]);
     }
     box.min().array() -= params_.layer_distance + grow;
     box.max().array() += params_.layer_distance + grow;

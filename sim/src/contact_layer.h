@@ -168,13 +168,13 @@ class ContactLayer {
   /// intersecting triangles again on the next step, and the broad phases start anew.
   void positions_replaced() {
     guard_.positions_replaced();
-    pair_reference_.clear();
+    pair_references_.clear();
   }
   /// ContactParams::broad_phase_margin (m), for the passes' pairs and the guard's.
   void set_broad_phase_margin(double margin) {
     params_.broad_phase_margin = margin;
     guard_.set_minimum_margin(margin);
-    pair_reference_.clear();
+    pair_references_.clear();
   }
 
   /// While the cloth touches the table at its edge (part of it may hang over), alternates
@@ -214,7 +214,6 @@ class ContactLayer {
   bool is_tangled(const Pair& pair) const;
   void update_tangles();
   void find_candidate_pairs(const ParticleView& p);
-  bool kept_pairs_cover(const ParticleView& p, const StepFrame& frame) const;
   void find_kept_pairs(const ParticleView& p, const StepFrame& frame);
   /// SimulationError if a position is not finite or so far out its hash cell overflows.
   void check_cell_range(const ParticleView& p) const;
@@ -250,13 +249,11 @@ class ContactLayer {
   SpatialHash face_hash_;
   CrossingGuard guard_;
   // The node–face pairs kept across steps (find_kept_pairs), sorted by node, then face: those
-  // whose boxes around the nodes' reference positions (pair_reference_, in the frame of the
-  // step that found them) overlap, each node's grown by its margin, each face's by the layer
-  // distance and its nodes' largest margin. pairs_: this step's, taken from them.
+  // whose boxes around the nodes' reference positions (pair_references_) overlap, each node's
+  // grown by its margin, each face's by the layer distance and its nodes' largest margin.
+  // pairs_: this step's, taken from them.
   std::vector<Pair> kept_pairs_, pairs_;
-  std::vector<Eigen::Vector3d> pair_reference_;
-  std::vector<double> pair_margin_;  // m, per node
-  bool pair_reference_moving_ = false;
+  KeptReferences pair_references_;
   std::vector<Eigen::AlignedBox3d> kept_node_boxes_, kept_face_boxes_;
   ChunkOutputs<Pair> pair_chunks_;  // find_kept_pairs' queries run in chunks (parallel.h)
   ThreadScratch<std::vector<int>> seen_face_;  // per face: the last node whose query met it

@@ -56,12 +56,12 @@ void CrossingGuard::find_tangled_nodes(const std::vector<Vector3d>& x_start) {
 
 // Broad phase, kept across steps (the pairs of a cloth change slowly): boxes of every face and
 // every edge around reference positions r (the nodes' positions when it ran), each grown by the
-// largest margin m of its nodes, in spatial hashes, queried with the nodes' boxes (vertex–face
-// pairs) and the edges' (edge–edge pairs). While every node's x_start and x stay within
-// m − tolerance of its r, every pair whose swept boxes come within the tolerance of each other
-// is among them (candidates_cover).
+// largest margin m of its nodes and the tolerance, in spatial hashes, queried with the nodes'
+// boxes (vertex–face pairs) and the edges' (edge–edge pairs). While every node's x_start and x
+// stay within m of its r (KeptReferences::cover), every pair whose swept boxes come within the
+// tolerance of each other is among them.
 void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
-  set_margins(x, x_start);
+  references_.take(x_start, x, frame_, minimum_margin_);
   face_boxes_.resize(faces_.size());
   for (size_t f = 0; f < faces_.size(); ++f) face_boxes_[f] = box_of(faces_[f]);
   edge_boxes_.resize(edges_.size());
@@ -69,8 +69,8 @@ void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::v
   // Vertex–face queries are small boxes (a node and its margin q) against face boxes (b): the
   // visits of a grid, (q/c + 1)³ buckets of (c + b)³ boxes each, are fewest at c = √(q b);
   // edge–edge queries are the hashed boxes themselves, c = b.
-  extents_.assign(margin_.begin(), margin_.end());
-  const double node_box = 2 * median(extents_);
+  extents_.assign(references_.margin.begin(), references_.margin.end());
+  const double node_box = 2 * (median(extents_) + tolerance_);
   const double face_cell = std::max(cell_size_, std::sqrt(node_box * median_extent(face_boxes_)));
   face_hash_.build(face_boxes_, face_cell, kMaxBoxCells);
   edge_hash_.build(edge_boxes_, std::max(cell_size_, median_extent(edge_boxes_)), kMaxBoxCells);
@@ -81,27 +81,13 @@ void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::v
   stats_.edge_edge_pairs += long(edge_edges_.size());
 }
 
-// Each node's room: its step's own motion twice over (the next step may go as far again) and
-// at least the minimum margin, so a settling cloth keeps its pairs for many steps while a falling
-// part does not widen the boxes of the parts at rest.
-// Reference positions and motions are taken in the step's frame (spatial_hash.h, StepFrame).
-void CrossingGuard::set_margins(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
-  reference_.resize(x.size());
-  margin_.resize(x.size());
-  for (size_t i = 0; i < x.size(); ++i) {
-    reference_[i] = x[i] - frame_.end;
-    margin_[i] = tolerance_ + std::max(minimum_margin_, 2 * (reference_[i] - (x_start[i] - frame_.start)).norm());
-  }
-  reference_moving_ = frame_.moving;
-}
-
 template <size_t N>
 Eigen::AlignedBox3d CrossingGuard::box_of(const std::array<int, N>& nodes) const {
   Eigen::AlignedBox3d box;
   double grow = 0;
   for (int k : nodes) {
-    box.extend(reference_[size_t(k)]);
-    grow = std::max(grow, margin_[size_t(k)]);
+    box.extend(references_.position[size_t(k)]);
+    grow = std::max(grow, tolerance_ + references_.margin[size_t(k)]);
   }
   box.min().array() -= grow;
   box.max().array() += grow;
@@ -128,7 +114,7 @@ double CrossingGuard::median(std::vector<double>& values) {
 // Pairs by node, then by face. The nodes are queried in chunks on the step threads
 // (parallel.h); joined in chunk order, the pairs are the same.
 void CrossingGuard::find_vertex_faces() {
-  const int count = int(reference_.size());
+  const int count = int(references_.position.size());
   const long loop = ++broad_phase_loops_;
   vertex_face_chunks_.start(count);
   for_each_chunk(count, [&](int chunk, int thread) {
@@ -279,27 +265,12 @@ void CrossingGuard::apply_friction(const Impact& hit, const std::array<int, 4>& 
   move_pair(hit, pair_nodes, share, against, std::min(length, friction_ * normal_correction), x);
 }
 
-// True if the pairs of the last broad phase still hold every pair that could touch this step:
-// every node's x_start and x lie within the margin (less the tolerance) of its reference, in
-// the step's frame (any frame translating linearly over the step will do: distances in it are
-// the world's at every moment).
-bool CrossingGuard::candidates_cover(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) const {
-  if (reference_.size() != x.size() || reference_moving_ != frame_.moving) return false;
-  for (size_t i = 0; i < x.size(); ++i) {
-    const double slack2 = (margin_[i] - tolerance_) * (margin_[i] - tolerance_);
-    if ((x[i] - frame_.end - reference_[i]).squaredNorm() > slack2 ||
-        (x_start[i] - frame_.start - reference_[i]).squaredNorm() > slack2)
-      return false;
-  }
-  return true;
-}
-
 // The broad phase again if a node left its margin. The rounds still look only at pairs with a
 // changed node: a pair none of whose nodes changed since it was last looked at (while it was
 // among the candidates, if it touched) cannot have started to cross. So when the broad phase
 // runs changes nothing.
 void CrossingGuard::update_candidates(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
-  if (!candidates_cover(x, x_start)) find_candidates(x, x_start);
+  if (!references_.cover(x_start, x, frame_)) find_candidates(x, x_start);
 }
 
 // Rounds over the candidate pairs, each pair looked at only if one of its nodes changed in the

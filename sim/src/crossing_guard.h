@@ -68,7 +68,7 @@ class CrossingGuard {
   /// touch is passed over.
   void set_minimum_margin(double margin) {
     minimum_margin_ = margin;
-    reference_.clear();
+    references_.clear();
   }
 
   /// Corrects the end-of-step positions x (x_start at the start) so no vertex–face or edge–edge
@@ -81,7 +81,7 @@ class CrossingGuard {
   /// The positions were replaced (a restored state): find the intersecting triangles again.
   void positions_replaced() {
     steps_to_tangle_check_ = 0;
-    reference_.clear();
+    references_.clear();
   }
 
   const GuardStats& stats() const { return stats_; }
@@ -110,8 +110,7 @@ class CrossingGuard {
   };
   void find_tangled_nodes(const std::vector<Eigen::Vector3d>& x_start);
   void find_candidates(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start);
-  void set_margins(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start);
-  /// The box around the nodes' reference positions, grown by their largest margin.
+  /// The box around the nodes' reference positions, grown by their largest margin and the tolerance.
   template <size_t N>
   Eigen::AlignedBox3d box_of(const std::array<int, N>& nodes) const;
   double median_extent(const std::vector<Eigen::AlignedBox3d>& boxes);
@@ -128,7 +127,6 @@ class CrossingGuard {
                                const std::vector<Eigen::Vector3d>& x_start) const;
   std::array<int, 4> nodes(const VertexFace& pair) const;
   std::array<int, 4> nodes(const EdgeEdge& pair) const;
-  bool candidates_cover(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start) const;
   void update_candidates(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start);
   template <class Visit>
   void for_each_crossing(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
@@ -155,12 +153,10 @@ class CrossingGuard {
   // scratch reused across steps
   std::vector<char> tangled_, moved_, frozen_, changed_, next_, in_zone_, zone_held_, zone_on_table_;
   StepFrame frame_;               // this step's frame for the broad phase (spatial_hash.h)
-  bool reference_moving_ = false;  // reference_ was taken in a moving frame
-  // reference_: positions at the last broad phase, in that step's frame
-  std::vector<Eigen::Vector3d> reference_, zone_motion_;
+  KeptReferences references_;  // the nodes' positions and margins at the last broad phase
+  std::vector<Eigen::Vector3d> zone_motion_;
   std::vector<int> zone_;  // union–find parent of each node's impact zone
   std::vector<double> zone_mass_;
-  std::vector<double> margin_;  // m, per node: growth of its boxes at the last broad phase
   std::vector<double> extents_;  // m, scratch of the medians (median_extent)
   std::vector<Eigen::AlignedBox3d> face_boxes_, edge_boxes_;
   // The pairs whose boxes overlap, in ascending order of (node, face) and of (edge, other): the

@@ -34,6 +34,29 @@ StepFrame step_frame(const std::vector<Eigen::Vector3d>& x_start, const std::vec
   return frame;
 }
 
+void KeptReferences::take(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
+                          const StepFrame& frame, double minimum_margin) {
+  position.resize(x.size());
+  margin.resize(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    position[i] = x[i] - frame.end;
+    margin[i] = std::max(minimum_margin, 2 * (position[i] - (x_start[i] - frame.start)).norm());
+  }
+  moving = frame.moving;
+}
+
+bool KeptReferences::cover(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
+                           const StepFrame& frame) const {
+  if (position.size() != x.size() || moving != frame.moving) return false;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double slack2 = margin[i] * margin[i];
+    if ((x[i] - frame.end - position[i]).squaredNorm() > slack2 ||
+        (x_start[i] - frame.start - position[i]).squaredNorm() > slack2)
+      return false;
+  }
+  return true;
+}
+
 void SpatialHash::build(const std::vector<Eigen::AlignedBox3d>& boxes, double cell_size, double max_box_cells) {
   inverse_cell_ = 1.0 / cell_size;
   max_box_cells_ = max_box_cells;

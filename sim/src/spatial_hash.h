@@ -32,6 +32,26 @@ struct StepFrame {
 StepFrame step_frame(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
                      double min_motion, std::vector<double>& scratch);
 
+/// The nodes' reference positions of a broad phase kept across steps (the contact layer's
+/// pairs and the crossing guard's): each node's position when they were taken, in that step's
+/// frame, and its margin (m), its step's motion twice over (the next step may go as far again)
+/// and at least a minimum, so a settling cloth keeps them for many steps while a falling part
+/// does not widen the margins of the parts at rest. While every node's start and end of a step
+/// lie within its margin of its reference (cover), boxes around the references grown by the
+/// margins hold every swept box of that step.
+struct KeptReferences {
+  std::vector<Eigen::Vector3d> position;  ///< m, in the frame of the step that took them
+  std::vector<double> margin;             ///< m, per node
+  bool moving = false;                    ///< taken in a moving frame (StepFrame::moving)
+
+  void take(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
+            const StepFrame& frame, double minimum_margin);
+  /// False also when none were taken, or the frame changed from the world's to a moving one.
+  bool cover(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
+             const StepFrame& frame) const;
+  void clear() { position.clear(); }
+};
+
 class SpatialHash {
  public:
   /// `cell_size` (m): the typical edge length of the cloth.
