@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "air_drag.h"
@@ -60,10 +61,14 @@ class BulletClothSimulator final : public ClothSimulator {
   void build_world(const Scene& scene);
   void build_cloth(const Scene& scene, const ClothState& initial);
   void set_inverse_mass(int node, double inverse_mass);
+  void advance_soft_body();
+
+  bool bullet_contact_ = false;  // sim.contact: bullet (Bullet's own table contact)
 
   double dt_, time_ = 0.0, damping_factor_;
   ClothState topology_;  // faces, masses, rest spacing of the initial state
   std::vector<Link> links_;
+  std::vector<Link> structural_links_;  // what the blow-up checks measure
   std::unique_ptr<ContactLayer> contact_;
   std::vector<int> held_;
   Eigen::Vector3d held_displacement_ = Eigen::Vector3d::Zero();
@@ -137,6 +142,7 @@ void BulletClothSimulator::build_world(const Scene& scene) {
 void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& initial) {
   const size_t n = initial.size();
   links_ = cloth_links(initial);
+  structural_links_ = links_of_kind(links_, LinkKind::kStructural);
   std::vector<btVector3> x(n);
   std::vector<btScalar> mass(n);
   for (size_t i = 0; i < n; ++i) {
@@ -180,14 +186,14 @@ void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& ini
   cfg.kDP = 1 - damping_factor_;
   cfg.kKHR = 1.0;
   cfg.kDF = 1.0;  // Bullet's friction = kDF × table friction (used with sim.contact: bullet)
-  const bool bullet_contact = scene.sim.contact == TableContact::bullet;
-  cfg.collisions = bullet_contact ? btSoftBody::fCollision::SDF_RS : 0;
+  bullet_contact_ = scene.sim.contact == TableContact::bullet;
+  cfg.collisions = bullet_contact_ ? btSoftBody::fCollision::SDF_RS : 0;
   cloth_->getCollisionShape()->setMargin(scene.cloth.thickness / 2);
   world_->addSoftBody(cloth_.get());
 
   for (size_t i = 0; i < n; ++i) cloth_->m_nodes[int(i)].m_v = to_bt(initial.velocities[i]);
 
-  contact_ = make_contact_layer(scene, initial, links_, !bullet_contact);
+  contact_ = make_contact_layer(scene, initial, links_, !bullet_contact_);
   bending_ = std::make_unique<ImplicitBending>(bending_matrix_of(initial),
                                                initial.masses, fabric.bending_rigidity,
                                                fabric.internal_damping, dt_);
@@ -234,7 +240,7 @@ void BulletClothSimulator::step() {
   shear_->push(x_start_, v_, inverse_mass_);
   for (int i = 0; i < n; ++i) nodes[i].m_v = to_bt(v_[size_t(i)]);
 
-  world_->stepSimulation(dt_, 0, dt_);
+  advance_soft_body();
 
   for (int i = 0; i < n; ++i) {
     x_[size_t(i)] = from_bt(nodes[i].m_x);
@@ -242,9 +248,9 @@ void BulletClothSimulator::step() {
   }
   const ContactParams& contact = contact_->params();  // blown up or fallen: stop before the contact layer
   check_before_contact(x_, x_start_,
-                       {links_, inverse_mass_, contact.table_to_world.col(2), contact.table_thickness, dt_},
+                       {structural_links_, inverse_mass_, contact.table_to_world.col(2), contact.table_thickness, dt_},
                        time_ + dt_);
-  mark_overstretched(x_, links_, kSelfCollisionReleaseStretch, exempt_);
+  mark_overstretched(x_, structural_links_, kSelfCollisionReleaseStretch, exempt_);
   contact_->apply({x_, x_start_, v_, inverse_mass_, &exempt_}, dt_, damping_factor_);
   for (int i : held_) x_[size_t(i)] = x_start_[size_t(i)] + held_displacement_;  // exactly where put
   for (int i = 0; i < n; ++i) {
@@ -254,7 +260,44 @@ void BulletClothSimulator::step() {
   held_displacement_.setZero();
   time_ += dt_;
   check_finite(x_, time_);
-  check_strain(x_, links_, time_);
+  check_strain(x_, structural_links_, time_);
+}
+
+// Bullet's soft-body step: gravity, the prediction x + dt v, then its position solve of the
+// links (btSoftBody::solveConstraints). With Bullet's own table contact that is the world's
+// step. Without it the world holds nothing else to step (the contact layer does the table),
+// and its step would add only collision detection that finds nothing, node and face trees,
+// bounds and normals nobody reads (6 % of a step): so the soft body's own two stages are run
+// as btSoftRigidDynamicsWorld runs them, predictMotion's arithmetic repeated to the bit
+// (the world hands Bullet the step as a float, so Bullet's dt is float(dt)).
+void BulletClothSimulator::advance_soft_body() {
+  if (bullet_contact_) {
+    world_->stepSimulation(dt_, 0, dt_);
+    return;
+  }
+  btSoftBody& body = *cloth_;
+  if (body.m_bUpdateRtCst)  // would reset every rest length to the current shape (build_cloth)
+    throw std::logic_error("Bullet cloth: link constants flagged for a reset");
+  const btScalar dt = btScalar(float(dt_)) * body.m_cfg.timescale;
+  body.m_sst.sdt = dt;
+  body.m_sst.isdt = 1 / dt;
+  body.m_sst.velmrg = dt * 3;
+  body.m_sst.radmrg = body.getCollisionShape()->getMargin();
+  body.m_sst.updmrg = body.m_sst.radmrg * btScalar(0.25);
+  const btVector3 gravity_dv = body.getWorldInfo()->m_gravity * dt;
+  const btScalar max_dv = body.getWorldInfo()->m_maxDisplacement / dt;
+  btAlignedObjectArray<btSoftBody::Node>& nodes = body.m_nodes;
+  for (int i = 0; i < nodes.size(); ++i) {
+    btSoftBody::Node& node = nodes[i];
+    if (node.m_im > 0) node.m_v += gravity_dv;
+    node.m_q = node.m_x;
+    btVector3 dv = node.m_f * node.m_im * dt;  // Bullet's applied forces (none are given it)
+    for (int c = 0; c < 3; ++c) dv[c] = std::clamp(dv[c], -max_dv, max_dv);
+    node.m_v += dv;
+    node.m_x += node.m_v * dt;
+    node.m_f = btVector3(0, 0, 0);
+  }
+  body.solveConstraints();  // no contacts to solve: only collision detection would make them
 }
 
 double BulletClothSimulator::max_speed() const {
