@@ -191,11 +191,12 @@ void ImplicitSystem::solve(std::vector<Vector3d>& rhs, std::vector<Vector3d>& v,
   const auto& D = solver.vectorD();
   const auto& P = solver.permutationP().indices();
   const auto& P_inverse = solver.permutationPinv().indices();
-  std::vector<Vector3d>& y = permuted_;
+  using Eigen::Vector4d;
+  std::vector<Vector4d>& y = permuted_;
   y.resize(n);
-  for (size_t i = 0; i < n; ++i) y[size_t(P[Eigen::Index(i)])] = rhs[i];
+  for (size_t i = 0; i < n; ++i) y[size_t(P[Eigen::Index(i)])] << rhs[i], 0.0;
   for (int col = 0; col < L.outerSize(); ++col) {  // L y' = y
-    const Vector3d t = y[size_t(col)];
+    const Vector4d t = y[size_t(col)];
     if (t.x() != 0 && t.y() != 0 && t.z() != 0) {
       for (Iterator it(L, col); it; ++it) y[size_t(it.row())] -= t * it.value();
       continue;
@@ -207,12 +208,12 @@ void ImplicitSystem::solve(std::vector<Vector3d>& rhs, std::vector<Vector3d>& v,
   }
   for (size_t i = 0; i < n; ++i) y[i] = (1.0 / D[Eigen::Index(i)]) * y[i];  // D y'' = y'
   for (int row = int(L.outerSize()) - 1; row >= 0; --row) {  // Lᵀ z = y''
-    Vector3d t = y[size_t(row)];
+    Vector4d t = y[size_t(row)];
     for (Iterator it(L, row); it; ++it) t -= it.value() * y[size_t(it.row())];
     y[size_t(row)] = t;
   }
   for (size_t i = 0; i < n; ++i)
-    if (!kinematic[size_t(P_inverse[Eigen::Index(i)])]) v[size_t(P_inverse[Eigen::Index(i)])] = y[i];
+    if (!kinematic[size_t(P_inverse[Eigen::Index(i)])]) v[size_t(P_inverse[Eigen::Index(i)])] = y[i].head<3>();
 }
 
 bool same_kinematic_set(const std::vector<char>& kinematic, const std::vector<double>& inverse_mass) {

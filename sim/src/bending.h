@@ -57,7 +57,8 @@ void multiply(const Eigen::SparseMatrix<double>& Q, const std::vector<Eigen::Vec
 struct ImplicitSystem {
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
   Eigen::SparseMatrix<double> coupling;  // weight·K, free rows, kinematic columns
-  std::vector<Eigen::Vector3d> coupled_, permuted_;  // scratch of solve()
+  std::vector<Eigen::Vector3d> coupled_;  // scratch of solve()
+  std::vector<Eigen::Vector4d> permuted_;  // x, y, z and a zero lane: whole SSE2 pairs
 
   bool factorise(const Eigen::SparseMatrix<double>& K, const std::vector<double>& masses,
                  const std::vector<char>& kinematic, double weight);
@@ -68,7 +69,9 @@ struct ImplicitSystem {
   /// coordinate (the twelve walks a step were a fifth of its time, docs/performance.md "Session
   /// 14"), with the same floating-point operations in the same order as Eigen's
   /// SimplicialLDLT::solve of each coordinate, so the velocities are the same to the bit
-  /// (tests/sim/bending_test.cpp).
+  /// (tests/sim/bending_test.cpp). The walk keeps a node's coordinates in four lanes, the
+  /// fourth zero, so each multiply-subtract is two two-lane vector operations doing each
+  /// lane's scalar IEEE operations.
   void solve(std::vector<Eigen::Vector3d>& rhs, std::vector<Eigen::Vector3d>& v, const std::vector<char>& kinematic);
 };
 

@@ -68,7 +68,6 @@ class BulletClothSimulator final : public ClothSimulator {
   double dt_, time_ = 0.0, damping_factor_;
   ClothState topology_;  // faces, masses, rest spacing of the initial state
   std::vector<Link> links_;
-  std::vector<Link> structural_links_;  // what the blow-up checks measure
   std::unique_ptr<ContactLayer> contact_;
   std::vector<int> held_;
   Eigen::Vector3d held_displacement_ = Eigen::Vector3d::Zero();
@@ -142,7 +141,6 @@ void BulletClothSimulator::build_world(const Scene& scene) {
 void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& initial) {
   const size_t n = initial.size();
   links_ = cloth_links(initial);
-  structural_links_ = links_of_kind(links_, LinkKind::kStructural);
   std::vector<btVector3> x(n);
   std::vector<btScalar> mass(n);
   for (size_t i = 0; i < n; ++i) {
@@ -248,9 +246,9 @@ void BulletClothSimulator::step() {
   }
   const ContactParams& contact = contact_->params();  // blown up or fallen: stop before the contact layer
   check_before_contact(x_, x_start_,
-                       {structural_links_, inverse_mass_, contact.table_to_world.col(2), contact.table_thickness, dt_},
+                       {links_, inverse_mass_, contact.table_to_world.col(2), contact.table_thickness, dt_},
                        time_ + dt_);
-  mark_overstretched(x_, structural_links_, kSelfCollisionReleaseStretch, exempt_);
+  mark_overstretched(x_, links_, kSelfCollisionReleaseStretch, exempt_);
   contact_->apply({x_, x_start_, v_, inverse_mass_, &exempt_}, dt_, damping_factor_);
   for (int i : held_) x_[size_t(i)] = x_start_[size_t(i)] + held_displacement_;  // exactly where put
   for (int i = 0; i < n; ++i) {
@@ -260,7 +258,7 @@ void BulletClothSimulator::step() {
   held_displacement_.setZero();
   time_ += dt_;
   check_finite(x_, time_);
-  check_strain(x_, structural_links_, time_);
+  check_strain(x_, links_, time_);
 }
 
 // Bullet's soft-body step: gravity, the prediction x + dt v, then its position solve of the

@@ -57,13 +57,6 @@ std::vector<Link> mesh_links(const ClothState& state) {
 
 }  // namespace
 
-std::vector<Link> links_of_kind(const std::vector<Link>& links, LinkKind kind) {
-  std::vector<Link> kept;
-  for (const Link& link : links)
-    if (link.kind == kind) kept.push_back(link);
-  return kept;
-}
-
 std::vector<Eigen::Vector3d> rest_positions(const ClothState& state) {
   const ClothMesh& m = state.mesh;
   if (!(m.is_grid() && state.rest_spacing[0] > 0)) return m.positions;

@@ -20,9 +20,6 @@ using Link = SpringConstraint;
 /// interior edge, the two opposite vertices (bending, rest = given distance).
 std::vector<Link> cloth_links(const ClothState& state);
 
-/// The links of one kind, in their order in `links`.
-std::vector<Link> links_of_kind(const std::vector<Link>& links, LinkKind kind);
-
 /// Node positions of the flat, unstretched cloth (grid: c·dx, r·dy, 0; other meshes: as given).
 std::vector<Eigen::Vector3d> rest_positions(const ClothState& state);
 

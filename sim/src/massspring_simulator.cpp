@@ -125,7 +125,6 @@ class MassSpringSimulator final : public ClothSimulator {
   double stiffness_weight() const { return dt_ * dt_ + dt_ * rayleigh_beta_; }
   ClothState topology_;  // faces, masses, rest spacing, explicit constraints of the initial state
   std::vector<Link> links_;
-  std::vector<Link> structural_links_;  // what the blow-up checks measure
   std::vector<Spring> springs_;
   std::unique_ptr<ContactLayer> contact_;
   std::vector<int> held_;
@@ -157,7 +156,6 @@ MassSpringSimulator::MassSpringSimulator(const Scene& scene, const ClothState& i
       air_drag_(scene.cloth.fabric.air_drag),
       topology_(initial),
       links_(cloth_links(initial)),
-      structural_links_(links_of_kind(links_, LinkKind::kStructural)),
       springs_(make_springs(links_, scene.massspring, scene.cloth.fabric)),
       x_(initial.mesh.positions),
       v_(initial.velocities),
@@ -412,9 +410,9 @@ void MassSpringSimulator::step() {
     // layer's spatial hash tries to cover positions kilometres apart.
     const ContactParams& contact = contact_->params();
     check_before_contact(x_, x_start_,
-                         {structural_links_, inverse_mass_, contact.table_to_world.col(2), contact.table_thickness, dt_},
+                         {links_, inverse_mass_, contact.table_to_world.col(2), contact.table_thickness, dt_},
                          time_ + dt_);
-    mark_overstretched(x_, structural_links_, kSelfCollisionReleaseStretch, exempt_);
+    mark_overstretched(x_, links_, kSelfCollisionReleaseStretch, exempt_);
     contact_->apply({x_, x_start_, v_, inverse_mass_, &exempt_}, dt_, 1.0);
   }
   place_held_nodes();
@@ -423,7 +421,7 @@ void MassSpringSimulator::step() {
   time_ += dt_;
   ++stats_.steps;
   check_finite(x_, time_);
-  check_strain(x_, structural_links_, time_);
+  check_strain(x_, links_, time_);
 }
 
 /// Held nodes are kinematic: exactly where the gripper put them.

@@ -19,12 +19,11 @@ void check_finite(const std::vector<Eigen::Vector3d>& x, double time) {
 void check_strain(const std::vector<Eigen::Vector3d>& x, const std::vector<Link>& links, double time) {
   for (const Link& link : links) {
     if (link.kind != LinkKind::kStructural || link.rest_length <= 0) continue;
-    const double limit = kBlownUpStretch * link.rest_length;
-    if ((x[size_t(link.a)] - x[size_t(link.b)]).squaredNorm() <= limit * limit) continue;
     const double length = (x[size_t(link.a)] - x[size_t(link.b)]).norm();
-    throw SimulationError("the simulation blew up at t = " + std::to_string(time) + " s: link " +
-                          std::to_string(link.a) + "-" + std::to_string(link.b) + " is stretched " +
-                          std::to_string(int(std::lround(100 * (length / link.rest_length - 1)))) + " %");
+    if (length > kBlownUpStretch * link.rest_length)
+      throw SimulationError("the simulation blew up at t = " + std::to_string(time) + " s: link " +
+                            std::to_string(link.a) + "-" + std::to_string(link.b) + " is stretched " +
+                            std::to_string(int(std::lround(100 * (length / link.rest_length - 1)))) + " %");
   }
 }
 
