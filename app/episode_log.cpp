@@ -58,6 +58,11 @@ StateReport state_from_json(const json& value, const std::string& where) {
   r.intersecting_triangle_pairs = f.get<int>("intersecting_triangle_pairs");
   r.max_strain = f.get<double>("max_strain");
   r.max_strain_signed = f.get<double>("max_strain_signed");
+  // Logs written before 2026-12-18 have neither; their records read 0 for them.
+  r.max_stretch = f.optional<double>("max_stretch").value_or(0.0);
+  r.max_compression = f.optional<double>("max_compression").value_or(0.0);
+  r.stretched_links = f.optional<int>("stretched_links").value_or(0);
+  r.compressed_links = f.optional<int>("compressed_links").value_or(0);
   r.max_speed = f.get<double>("max_speed_m_s");
   r.mean_speed = f.get<double>("mean_speed_m_s");
   return r;

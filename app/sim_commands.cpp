@@ -34,9 +34,13 @@ void add_inspect_command(CLI::App& app, const GlobalOptions& global) {
     fmt::print("{}: {} nodes, {} faces\n"
                "  intersecting triangle pairs: {}\n"
                "  largest structural strain:   {:.2f} % ({})\n"
+               "  largest stretch:             {:.2f} % ({} links over {:.0f} %)\n"
+               "  largest compression:         {:.2f} % ({} links over {:.0f} %)\n"
                "  node speed:                  max {:.4f} m/s, mean {:.4f} m/s\n",
                state->path, r.nodes, r.faces, r.intersecting_triangle_pairs, 100 * r.max_strain,
-               r.max_strain_signed >= 0 ? "stretched" : "compressed", r.max_speed, r.mean_speed);
+               r.max_strain_signed >= 0 ? "stretched" : "compressed", 100 * r.max_stretch, r.stretched_links,
+               100 * kReportedStrain, 100 * r.max_compression, r.compressed_links, 100 * kReportedStrain, r.max_speed,
+               r.mean_speed);
     if (!json_out->empty()) write_file_atomically(*json_out, state_report_json(r).dump(2) + "\n");
   });
 }

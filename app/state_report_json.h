@@ -14,6 +14,10 @@ inline nlohmann::json state_report_json(const StateReport& r) {
           {"intersecting_triangle_pairs", r.intersecting_triangle_pairs},
           {"max_strain", r.max_strain},
           {"max_strain_signed", r.max_strain_signed},
+          {"max_stretch", r.max_stretch},
+          {"max_compression", r.max_compression},
+          {"stretched_links", r.stretched_links},
+          {"compressed_links", r.compressed_links},
           {"max_speed_m_s", r.max_speed},
           {"mean_speed_m_s", r.mean_speed}};
 }

@@ -23,6 +23,10 @@ StateReport inspect_state(const ClothState& state) {
       r.max_strain = std::abs(strain);
       r.max_strain_signed = strain;
     }
+    r.max_stretch = std::max(r.max_stretch, strain);
+    r.max_compression = std::max(r.max_compression, -strain);
+    r.stretched_links += strain > kReportedStrain;
+    r.compressed_links += -strain > kReportedStrain;
   }
   double sum = 0;
   for (const auto& v : state.velocities) {

@@ -35,6 +35,26 @@ TEST(StateReport, StretchAndSpeedAreMeasured) {
   EXPECT_DOUBLE_EQ(r.mean_speed, 0.5 / 144);
 }
 
+// A 12 × 12 grid has 11 × 12 links along x and as many along y.
+TEST(StateReport, StretchAndCompressionAreMeasuredAndCountedApart) {
+  ClothState s = flat_cloth(small_scene(), 0.0);
+  for (auto& x : s.mesh.positions) x.x() *= 1.2, x.y() *= 0.95;  // x-links +20 %, y-links −5 %
+  StateReport r = inspect_state(s);
+  EXPECT_NEAR(r.max_stretch, 0.2, 1e-9);
+  EXPECT_NEAR(r.max_compression, 0.05, 1e-9);
+  EXPECT_EQ(r.stretched_links, 11 * 12);
+  EXPECT_EQ(r.compressed_links, 0);  // within kReportedStrain
+
+  s = flat_cloth(small_scene(), 0.0);
+  for (auto& x : s.mesh.positions) x.y() *= 0.85;  // y-links −15 %
+  r = inspect_state(s);
+  EXPECT_NEAR(r.max_stretch, 0.0, 1e-9);
+  EXPECT_NEAR(r.max_compression, 0.15, 1e-9);
+  EXPECT_NEAR(r.max_strain_signed, -0.15, 1e-9);
+  EXPECT_EQ(r.stretched_links, 0);
+  EXPECT_EQ(r.compressed_links, 11 * 12);
+}
+
 TEST(StateReport, ALayerPushedThroughAnotherIsCounted) {
   const Scene scene = small_scene();
   ClothState folded = folded_cloth(scene, 0.005);

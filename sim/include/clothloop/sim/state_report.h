@@ -6,6 +6,10 @@
 
 namespace clothloop {
 
+/// The strain beyond which StateReport counts a link (relative): the bound a crumpled state
+/// should keep (docs/simulation.md "Crumpling").
+inline constexpr double kReportedStrain = 0.10;
+
 struct StateReport {
   int nodes = 0;
   int faces = 0;
@@ -15,6 +19,13 @@ struct StateReport {
   /// signed value there (> 0 stretched, < 0 compressed).
   double max_strain = 0;
   double max_strain_signed = 0;
+  /// The largest stretch (l − l0) / l0 and the largest compression (l0 − l) / l0 over the
+  /// structural links, each 0 when no link is so strained; and how many links are stretched,
+  /// and how many compressed, by more than kReportedStrain.
+  double max_stretch = 0;
+  double max_compression = 0;
+  int stretched_links = 0;
+  int compressed_links = 0;
   double max_speed = 0;   ///< largest node speed (m/s) of the stored velocities
   double mean_speed = 0;  ///< mean node speed (m/s)
 };
