@@ -58,7 +58,7 @@ StateReport state_from_json(const json& value, const std::string& where) {
   r.intersecting_triangle_pairs = f.get<int>("intersecting_triangle_pairs");
   r.max_strain = f.get<double>("max_strain");
   r.max_strain_signed = f.get<double>("max_strain_signed");
-  // Logs written before 2026-12-18 have neither; their records read 0 for them.
+  // Logs written before 2026-12-18 have none of these four; their records read 0 for them.
   r.max_stretch = f.optional<double>("max_stretch").value_or(0.0);
   r.max_compression = f.optional<double>("max_compression").value_or(0.0);
   r.stretched_links = f.optional<int>("stretched_links").value_or(0);

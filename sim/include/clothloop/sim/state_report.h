@@ -7,7 +7,8 @@
 namespace clothloop {
 
 /// The strain beyond which StateReport counts a link (relative): the bound a crumpled state
-/// should keep (docs/simulation.md "Crumpling").
+/// should keep (issue 11; measured in docs/simulation.md, "Crumpled states are free of
+/// self-intersection").
 inline constexpr double kReportedStrain = 0.10;
 
 struct StateReport {
