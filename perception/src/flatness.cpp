@@ -8,21 +8,20 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "flatness_internal.h"
+
 namespace clothloop {
 namespace {
 
 constexpr double kDegree = std::numbers::pi / 180.0;
 
-// The height gradient (dimensionless: mm per mm) at every cloth pixel with a reading.
-//
-// With smoothing (σ > 0): the slope of the plane fitted by Gaussian-weighted least squares to
-// the cloth pixels around each pixel (normalised differential convolution). In the cloth's
-// interior this is exactly the Gaussian-derivative filter; near the cloth's border it stays
-// exact for planes, where a smoothed-then-differenced map would bend (the table never enters
-// the fit). Without smoothing: central differences where both neighbours are on the cloth,
-// one-sided where one is, 0 where none is.
-void gradients(const HeightMap& map, double sigma, cv::Mat1f& grad_u, cv::Mat1f& grad_v,
-               cv::Mat1b& on_cloth) {
+}  // namespace
+
+namespace flatness_detail {
+
+void plane_fit_gradients(const HeightMap& map, double sigma, int band_rows, cv::Mat1f& grad_u,
+                         cv::Mat1f& grad_v, cv::Mat1b& on_cloth) {
+  if (band_rows < 1) throw std::invalid_argument("plane_fit_gradients: band_rows must be at least 1");
   const cv::Mat1f& height = map.height_mm;
   grad_u = cv::Mat1f(height.size(), 0.0f);
   grad_v = cv::Mat1f(height.size(), 0.0f);
@@ -63,48 +62,62 @@ void gradients(const HeightMap& map, double sigma, cv::Mat1f& grad_u, cv::Mat1f&
         reference = height(v, u);
         break;
       }
-  cv::Mat1d w(roi.size(), 0.0), wh(roi.size(), 0.0);
-  for (int v = 0; v < roi.height; ++v)
-    for (int u = 0; u < roi.width; ++u)
-      if (on_cloth(v + roi.y, u + roi.x)) w(v, u) = 1.0, wh(v, u) = height(v + roi.y, u + roi.x) - reference;
   cv::Mat1d k0(2 * radius + 1, 1), k1(k0.size()), k2(k0.size());
   for (int i = -radius; i <= radius; ++i) {
     const double g = std::exp(-0.5 * i * i / (sigma * sigma));
     k0(i + radius) = g, k1(i + radius) = i * g, k2(i + radius) = i * i * g;
   }
-  const auto correlate = [](const cv::Mat1d& image, const cv::Mat1d& along_u, const cv::Mat1d& along_v) {
-    cv::Mat1d out;
+  // The nine moment images are made a band of rows at a time, each band with `radius` rows of
+  // context on either side: an output row sees exactly the input rows it sees in one pass over
+  // the whole box (the rows beyond the box are zero in both), and every row and column is
+  // filtered by the same arithmetic, so the slopes do not depend on the band height. Nine
+  // whole-box images of doubles were the largest allocation of an episode (13 MB at 640 × 480).
+  cv::Mat1d w, wh, s0, su, sv, suu, svv, suv, t0, tu, tv;
+  const auto correlate = [](const cv::Mat1d& image, const cv::Mat1d& along_u, const cv::Mat1d& along_v,
+                            cv::Mat1d& out) {
     cv::sepFilter2D(image, out, CV_64F, along_u, along_v, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
-    return out;
   };
-  const cv::Mat1d s0 = correlate(w, k0, k0), su = correlate(w, k1, k0), sv = correlate(w, k0, k1);
-  const cv::Mat1d suu = correlate(w, k2, k0), svv = correlate(w, k0, k2), suv = correlate(w, k1, k1);
-  const cv::Mat1d t0 = correlate(wh, k0, k0), tu = correlate(wh, k1, k0), tv = correlate(wh, k0, k1);
-  for (int v = 0; v < roi.height; ++v)
-    for (int u = 0; u < roi.width; ++u) {
-      if (!(w(v, u) > 0)) continue;
-      // Weighted least-squares plane h = a + b_u·du + b_v·dv, in centred form:
-      // [c_uu c_uv; c_uv c_vv]·b = [c_hu; c_hv].
-      const double n = s0(v, u);
-      const double mu = su(v, u) / n, mv = sv(v, u) / n, mh = t0(v, u) / n;
-      const double cuu = suu(v, u) / n - mu * mu, cvv = svv(v, u) / n - mv * mv;
-      const double cuv = suv(v, u) / n - mu * mv;
-      const double chu = tu(v, u) / n - mh * mu, chv = tv(v, u) / n - mh * mv;
-      const double det = cuu * cvv - cuv * cuv;
-      double bu = 0.0, bv = 0.0;
-      if (det > 1e-6) {
-        bu = (cvv * chu - cuv * chv) / det;
-        bv = (cuu * chv - cuv * chu) / det;
-      } else {  // the cloth here is a line of pixels: fit along it only
-        if (cuu > 1e-3) bu = chu / cuu;
-        if (cvv > 1e-3) bv = chv / cvv;
+  for (int band = 0; band < roi.height; band += band_rows) {
+    const int first = std::max(0, band - radius);  // rows of the roi held: [first, last)
+    const int last = std::min(roi.height, band + band_rows + radius);
+    w.create(last - first, roi.width);
+    wh.create(last - first, roi.width);
+    for (int v = 0; v < w.rows; ++v)
+      for (int u = 0; u < w.cols; ++u) {
+        const int y = v + first + roi.y, x = u + roi.x;
+        const bool on = on_cloth(y, x) != 0;
+        w(v, u) = on ? 1.0 : 0.0;
+        wh(v, u) = on ? height(y, x) - reference : 0.0;
       }
-      grad_u(v + roi.y, u + roi.x) = float(bu / spacing);
-      grad_v(v + roi.y, u + roi.x) = float(bv / spacing);
-    }
+    correlate(w, k0, k0, s0), correlate(w, k1, k0, su), correlate(w, k0, k1, sv);
+    correlate(w, k2, k0, suu), correlate(w, k0, k2, svv), correlate(w, k1, k1, suv);
+    correlate(wh, k0, k0, t0), correlate(wh, k1, k0, tu), correlate(wh, k0, k1, tv);
+    for (int v = band - first; v < std::min(roi.height, band + band_rows) - first; ++v)
+      for (int u = 0; u < w.cols; ++u) {
+        if (!(w(v, u) > 0)) continue;
+        // Weighted least-squares plane h = a + b_u·du + b_v·dv, in centred form:
+        // [c_uu c_uv; c_uv c_vv]·b = [c_hu; c_hv].
+        const double n = s0(v, u);
+        const double mu = su(v, u) / n, mv = sv(v, u) / n, mh = t0(v, u) / n;
+        const double cuu = suu(v, u) / n - mu * mu, cvv = svv(v, u) / n - mv * mv;
+        const double cuv = suv(v, u) / n - mu * mv;
+        const double chu = tu(v, u) / n - mh * mu, chv = tv(v, u) / n - mh * mv;
+        const double det = cuu * cvv - cuv * cuv;
+        double bu = 0.0, bv = 0.0;
+        if (det > 1e-6) {
+          bu = (cvv * chu - cuv * chv) / det;
+          bv = (cuu * chv - cuv * chu) / det;
+        } else {  // the cloth here is a line of pixels: fit along it only
+          if (cuu > 1e-3) bu = chu / cuu;
+          if (cvv > 1e-3) bv = chv / cvv;
+        }
+        grad_u(v + first + roi.y, u + roi.x) = float(bu / spacing);
+        grad_v(v + first + roi.y, u + roi.x) = float(bv / spacing);
+      }
+  }
 }
 
-}  // namespace
+}  // namespace flatness_detail
 
 std::vector<double> normal_direction_histogram(const HeightMap& height_map,
                                                const NormalHistogramParams& params) {
@@ -115,10 +128,11 @@ std::vector<double> normal_direction_histogram(const HeightMap& height_map,
   const cv::Mat1f& height = height_map.height_mm;
   if (height.empty() || !(height_map.mm_per_px > 0)) return histogram;
 
-  // Height gradient per cloth pixel (mm of height per mm on the table), see gradients().
+  // Height gradient per cloth pixel (mm of height per mm on the table), see plane_fit_gradients().
   cv::Mat1f grad_u, grad_v;
   cv::Mat1b on_cloth;
-  gradients(height_map, params.smoothing_sigma_px, grad_u, grad_v, on_cloth);
+  flatness_detail::plane_fit_gradients(height_map, params.smoothing_sigma_px, flatness_detail::kGradientBandRows,
+                                       grad_u, grad_v, on_cloth);
   const double sector_width = 2 * std::numbers::pi / params.azimuth_sectors;
   for (int v = 0; v < height.rows; ++v)
     for (int u = 0; u < height.cols; ++u) {

@@ -72,7 +72,7 @@ GeometryResult analyse_geometry(const HeightMap& height, const GeometryParams& p
   r.surface_mm.setTo(nan, mask == 0);
 
   // 2. Curvatures, shape index, types, convex mask, contours.
-  thread_local Derivatives derivatives;  // scratch, reused between calls (see detect_ridges)
+  Derivatives& derivatives = scratch_derivatives();  // detect_ridges below reuses them
   gaussian_derivatives(surface, params.derivative_sigma_px, params.derivative_kernel_px / 2,
                        height.mm_per_px, derivatives);
   Curvatures c;

@@ -98,6 +98,11 @@ float bilinear(const cv::Mat1f& image, double u, double v) {
 
 }  // namespace
 
+Derivatives& scratch_derivatives() {
+  thread_local Derivatives derivatives;
+  return derivatives;
+}
+
 void gaussian_derivatives(const cv::Mat1f& surface_mm, double sigma_px, int radius_px,
                           double mm_per_px, Derivatives& d) {
   const GaussianKernels k = gaussian_kernels(sigma_px, radius_px);
@@ -116,6 +121,41 @@ void gaussian_derivatives(const cv::Mat1f& surface_mm, double sigma_px, int radi
   filter(k.first, k.first, s2, d.hxy);
 }
 
+namespace {
+
+/// κa, κb and the image-plane direction of κa at one pixel (see principal_curvatures()).
+struct PixelCurvature {
+  float kappa_a, kappa_b;
+  cv::Vec2f direction_a;
+};
+
+PixelCurvature curvature_at(const Derivatives& d, int v, int u) {
+  const double hx = d.hx(v, u), hy = d.hy(v, u);
+  const double g = 1.0 + hx * hx + hy * hy;
+  // Shape operator W = I⁻¹ II of the Monge patch, with the second fundamental form taken
+  // for the downward normal so that a raised crest (h_xx < 0) has positive curvature.
+  const double e = -d.hxx(v, u) / std::sqrt(g), f = -d.hxy(v, u) / std::sqrt(g),
+               gg = -d.hyy(v, u) / std::sqrt(g);
+  const double E = 1 + hx * hx, F = hx * hy, G = 1 + hy * hy;
+  const double inv = 1.0 / (E * G - F * F);  // = 1/g
+  const double w00 = (G * e - F * f) * inv, w01 = (G * f - F * gg) * inv;
+  const double w10 = (E * f - F * e) * inv, w11 = (E * gg - F * f) * inv;
+  const double mean = 0.5 * (w00 + w11);                // H (crest positive)
+  const double gauss = w00 * w11 - w01 * w10;           // K
+  const double root = std::sqrt(std::max(mean * mean - gauss, 0.0));
+  const double ka = mean + root, kb = mean - root;
+  // Eigenvector of W for κa: a row of (W − κa·1) is orthogonal to it.
+  double du = w01, dv = ka - w00;
+  const double du2 = ka - w11, dv2 = w10;
+  if (du2 * du2 + dv2 * dv2 > du * du + dv * dv) du = du2, dv = dv2;
+  const double norm = std::sqrt(du * du + dv * dv);
+  const cv::Vec2f direction = norm > 1e-12 ? cv::Vec2f(float(du / norm), float(dv / norm))
+                                           : cv::Vec2f(1, 0);  // umbilic: every direction is principal
+  return {float(ka), float(kb), direction};
+}
+
+}  // namespace
+
 void principal_curvatures(const Derivatives& d, const cv::Mat1b& mask, Curvatures& c) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   c.kappa_a.create(mask.size());
@@ -128,34 +168,16 @@ void principal_curvatures(const Derivatives& d, const cv::Mat1b& mask, Curvature
         c.direction_a(v, u) = cv::Vec2f(0, 0);
         continue;
       }
-      const double hx = d.hx(v, u), hy = d.hy(v, u);
-      const double g = 1.0 + hx * hx + hy * hy;
-      // Shape operator W = I⁻¹ II of the Monge patch, with the second fundamental form taken
-      // for the downward normal so that a raised crest (h_xx < 0) has positive curvature.
-      const double e = -d.hxx(v, u) / std::sqrt(g), f = -d.hxy(v, u) / std::sqrt(g),
-                   gg = -d.hyy(v, u) / std::sqrt(g);
-      const double E = 1 + hx * hx, F = hx * hy, G = 1 + hy * hy;
-      const double inv = 1.0 / (E * G - F * F);  // = 1/g
-      const double w00 = (G * e - F * f) * inv, w01 = (G * f - F * gg) * inv;
-      const double w10 = (E * f - F * e) * inv, w11 = (E * gg - F * f) * inv;
-      const double mean = 0.5 * (w00 + w11);                // H (crest positive)
-      const double gauss = w00 * w11 - w01 * w10;           // K
-      const double root = std::sqrt(std::max(mean * mean - gauss, 0.0));
-      const double ka = mean + root, kb = mean - root;
-      c.kappa_a(v, u) = float(ka);
-      c.kappa_b(v, u) = float(kb);
-      // Eigenvector of W for κa: a row of (W − κa·1) is orthogonal to it.
-      double du = w01, dv = ka - w00;
-      const double du2 = ka - w11, dv2 = w10;
-      if (du2 * du2 + dv2 * dv2 > du * du + dv * dv) du = du2, dv = dv2;
-      const double norm = std::sqrt(du * du + dv * dv);
-      if (norm > 1e-12) c.direction_a(v, u) = cv::Vec2f(float(du / norm), float(dv / norm));
-      else c.direction_a(v, u) = cv::Vec2f(1, 0);  // umbilic: every direction is principal
+      const PixelCurvature k = curvature_at(d, v, u);
+      c.kappa_a(v, u) = k.kappa_a;
+      c.kappa_b(v, u) = k.kappa_b;
+      c.direction_a(v, u) = k.direction_a;
     }
 }
 
 cv::Mat1b detect_ridges(const cv::Mat1f& surface_everywhere_mm, const cv::Mat1b& mask,
                         double mm_per_px, const GeometryParams& params) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
   thread_local cv::Mat1f base;
   const int base_radius = std::max(1, int(std::ceil(3.0 * params.pyramid_sigma0_px)));
   if (params.pyramid_sigma0_px > 0)
@@ -165,10 +187,11 @@ cv::Mat1b detect_ridges(const cv::Mat1f& surface_everywhere_mm, const cv::Mat1b&
     surface_everywhere_mm.copyTo(base);
   cv::Mat1b ridges(mask.size(), uchar(0));
   const int radius0 = params.derivative_kernel_px / 2;
-  // Scratch buffers shared by the levels and kept per thread between calls: fresh multi-MB
-  // allocations each call cost more in page faults than the filtering itself.
-  thread_local Derivatives derivatives;
-  thread_local Curvatures c;
+  // Scratch buffers shared by the levels and kept per thread between calls (see
+  // scratch_derivatives()). Of the curvatures only κa is kept as an image (its neighbours
+  // are compared below); the direction is needed at the pixels above the threshold alone.
+  Derivatives& derivatives = scratch_derivatives();
+  thread_local cv::Mat1f kappa_a;
   for (int level = 0; level < params.pyramid_levels; ++level) {
     // Level i of the pyramid, realised at full resolution: the derivative scale grows by the
     // ratio per level (the same scales as subsampling by 1.5, without losing ridge position).
@@ -177,16 +200,19 @@ cv::Mat1b detect_ridges(const cv::Mat1f& surface_everywhere_mm, const cv::Mat1b&
     const int radius = std::max(radius0, int(std::ceil(radius0 * scale - 1e-9)));
     const double threshold = params.ridge_threshold_per_mm[level];
     gaussian_derivatives(base, sigma, radius, mm_per_px, derivatives);
-    principal_curvatures(derivatives, mask, c);
+    kappa_a.create(mask.size());
+    for (int v = 0; v < mask.rows; ++v)
+      for (int u = 0; u < mask.cols; ++u)
+        kappa_a(v, u) = mask(v, u) ? curvature_at(derivatives, v, u).kappa_a : nan;
     for (int v = 0; v < mask.rows; ++v)
       for (int u = 0; u < mask.cols; ++u) {
         if (!mask(v, u)) continue;
-        const float k = c.kappa_a(v, u);
+        const float k = kappa_a(v, u);
         if (!(k > threshold)) continue;
         // A ridge point: κa is a local maximum across the ridge, i.e. along its own direction.
-        const cv::Vec2f dir = c.direction_a(v, u);
-        const double ahead = bilinear(c.kappa_a, u + dir[0], v + dir[1]);
-        const double behind = bilinear(c.kappa_a, u - dir[0], v - dir[1]);
+        const cv::Vec2f dir = curvature_at(derivatives, v, u).direction_a;
+        const double ahead = bilinear(kappa_a, u + dir[0], v + dir[1]);
+        const double behind = bilinear(kappa_a, u - dir[0], v - dir[1]);
         if (!(k >= ahead && k >= behind)) continue;  // NaN neighbours (off cloth) never pass
         ridges(v, u) = 255;
       }

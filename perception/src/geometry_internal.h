@@ -27,6 +27,10 @@ cv::Mat1f fit_surface_everywhere(const cv::Mat1f& height_mm, const cv::Mat1b& va
 struct Derivatives {
   cv::Mat1f hx, hy, hxx, hxy, hyy;
 };
+/// This thread's scratch derivative images, shared by the stages of an analysis (each uses
+/// them only until its curvatures are computed) and kept between calls: fresh multi-MB
+/// allocations each call cost more in page faults than the filtering itself.
+Derivatives& scratch_derivatives();
 /// Writes into `out`, reusing its buffers when they already have the right size.
 void gaussian_derivatives(const cv::Mat1f& surface_mm, double sigma_px, int radius_px,
                           double mm_per_px, Derivatives& out);

@@ -107,7 +107,13 @@ BulletClothSimulator::~BulletClothSimulator() {
 }
 
 void BulletClothSimulator::build_world(const Scene& scene) {
-  collision_config_ = std::make_unique<btSoftBodyRigidBodyCollisionConfiguration>();
+  // Bullet's default pools hold 4,096 contact manifolds and collision algorithms (7.6 MB) for
+  // worlds of many bodies; this one has a cloth and a table, and only `sim.contact: bullet`
+  // lets the world find contacts at all. A pool that runs out falls back to the heap.
+  btDefaultCollisionConstructionInfo pools;
+  pools.m_defaultMaxPersistentManifoldPoolSize = 16;
+  pools.m_defaultMaxCollisionAlgorithmPoolSize = 16;
+  collision_config_ = std::make_unique<btSoftBodyRigidBodyCollisionConfiguration>(pools);
   dispatcher_ = std::make_unique<btCollisionDispatcher>(collision_config_.get());
   broadphase_ = std::make_unique<btDbvtBroadphase>();
   solver_ = std::make_unique<btSequentialImpulseConstraintSolver>();

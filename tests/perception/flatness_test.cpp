@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
 
 #include "clothloop/core/cloth_mesh.h"
 #include "clothloop/perception/flatness.h"
 #include "clothloop/perception/height_map.h"
+#include "flatness_internal.h"  // perception/src: the banded plane fits
 #include "perception/synthetic.h"
 
 namespace clothloop {
@@ -85,6 +87,35 @@ TEST(GlobalWrinkledness, EqualSplitBetweenTwoBinsIsLn2) {
   EXPECT_NEAR(global_wrinkledness(map, params), expected, 1e-12);
   EXPECT_GT(expected, std::log(2.0));
   EXPECT_LT(expected, std::log(2.0) + 0.07);
+}
+
+TEST(GlobalWrinkledness, SlopesDoNotDependOnTheBandHeightOfThePlaneFits) {
+  // An off-centre cloth with ridges across and along the bands, so every band boundary cuts
+  // through slopes: a band that saw too few context rows (or too many zero rows) would change
+  // the slopes next to its edges.
+  const HeightMap map = height_map_of(cloth(-0.12, 0.09, -0.08, 0.13, kThickness,
+                                            test::sum(ridge(0.012, 0.005, -0.02, 0.01, 0.3),
+                                                      ridge(0.008, 0.004, 0.03, -0.02, kPi / 2 + 0.2))));
+  cv::Mat1f whole_u, whole_v;
+  cv::Mat1b whole_on;
+  flatness_detail::plane_fit_gradients(map, 1.0, 100000, whole_u, whole_v, whole_on);
+  ASSERT_GT(cv::countNonZero(whole_on), 10000);
+  ASSERT_GT(cv::norm(whole_u, cv::NORM_INF), 0.3);  // the ridges are steep
+  const auto same_bits = [](const cv::Mat1f& a, const cv::Mat1f& b) {
+    return a.size() == b.size() && a.isContinuous() && b.isContinuous() &&
+           std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
+  };
+  for (const double sigma : {1.0, 2.0})
+    for (const int band_rows : {1, 2, 5, 17, flatness_detail::kGradientBandRows}) {
+      cv::Mat1f reference_u, reference_v, grad_u, grad_v;
+      cv::Mat1b reference_on, on;
+      flatness_detail::plane_fit_gradients(map, sigma, 100000, reference_u, reference_v, reference_on);
+      flatness_detail::plane_fit_gradients(map, sigma, band_rows, grad_u, grad_v, on);
+      EXPECT_TRUE(same_bits(grad_u, reference_u)) << "sigma " << sigma << ", bands of " << band_rows;
+      EXPECT_TRUE(same_bits(grad_v, reference_v)) << "sigma " << sigma << ", bands of " << band_rows;
+      EXPECT_EQ(cv::countNonZero(on != reference_on), 0);
+    }
+  EXPECT_THROW(flatness_detail::plane_fit_gradients(map, 1.0, 0, whole_u, whole_v, whole_on), std::invalid_argument);
 }
 
 TEST(Coverage, FlatClothIsOne) {
