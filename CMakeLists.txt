@@ -39,17 +39,27 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 # imgcodecs and videoio for the tests only: the product reads and writes images with libpng and
-# libtiff and encodes videos with FFmpeg's libraries (core/src/image_codecs.h, render/src/video.cpp).
+# libtiff and encodes videos with libx264 into its own MP4 writer (core/src/image_codecs.h,
+# render/src/video.cpp); the tests decode them with OpenCV's videoio (FFmpeg).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 pkg_check_modules(TIFF REQUIRED IMPORTED_TARGET libtiff-4)
-pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+pkg_check_modules(X264 REQUIRED IMPORTED_TARGET x264)
 # Bullet in double precision: states are saved as doubles and must round-trip exactly.
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 # Recorded episodes (`--record`, app only): the HDF5 C library (serial build).
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
+# It is loaded at run time by the SONAME of the library pkg-config names (app/hdf5_library.h).
+find_library(CLOTHLOOP_HDF5_LIBRARY NAMES ${HDF5_LIBRARIES} PATHS ${HDF5_LIBRARY_DIRS} NO_DEFAULT_PATH REQUIRED)
+file(REAL_PATH ${CLOTHLOOP_HDF5_LIBRARY} hdf5_library_file)
+execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${hdf5_library_file} OUTPUT_VARIABLE hdf5_dynamic_section)
+if(NOT hdf5_dynamic_section MATCHES "SONAME +([^ \n]+)")
+  message(FATAL_ERROR "no SONAME found in ${hdf5_library_file} (objdump: ${CMAKE_OBJDUMP})")
+endif()
+set(CLOTHLOOP_HDF5_SONAME ${CMAKE_MATCH_1})
+message(STATUS "HDF5 for --record: ${CLOTHLOOP_HDF5_SONAME}")
 
 # The Python module is a shared object that links the static module libraries, so they are
 # compiled position-independent; -fno-semantic-interposition keeps GCC inlining across their

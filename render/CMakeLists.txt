@@ -10,4 +10,4 @@ target_include_directories(clothloop_render
   PRIVATE src)
 target_link_libraries(clothloop_render
   PUBLIC clothloop_core clothloop_image_io opencv_core
-  PRIVATE PkgConfig::OSMESA PkgConfig::QHULL PkgConfig::FFMPEG opencv_imgproc spdlog::spdlog)
+  PRIVATE PkgConfig::OSMESA PkgConfig::QHULL PkgConfig::X264 opencv_imgproc spdlog::spdlog)

@@ -9,7 +9,7 @@ build_dir=${1:-build}
 
 packages=(cmake g++ make pkg-config
           libbullet-dev libeigen3-dev libopencv-dev libosmesa6-dev libyaml-cpp-dev
-          libpng-dev libtiff-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
+          libpng-dev libtiff-dev libx264-dev
           nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
           libgtest-dev googletest libbenchmark-dev gnuplot-nox libqhull-dev
           libhdf5-dev python3-h5py  # recorded episodes (--record) and their h5py test

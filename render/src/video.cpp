@@ -1,81 +1,41 @@
 #include "clothloop/render/video.h"
 
-extern "C" {
-#include <libavcodec/avcodec.h>
-#include <libavformat/avformat.h>
-#include <libavutil/imgutils.h>
-#include <libavutil/log.h>
-#include <libswscale/swscale.h>
-}
+#include <cstdint>  // before x264.h, which needs it
+#include <x264.h>
 
 #include <cmath>
 #include <opencv2/imgproc.hpp>
-#include <spdlog/spdlog.h>
 #include <stdexcept>
 
 #include "clothloop/core/files.h"
+#include "mp4_file.h"
 
 namespace clothloop {
 
-// An MP4 through FFmpeg's libraries (Debian's): the frames converted from BGR to YUV 4:2:0 by
-// libswscale, encoded by libx264 (H.264) or, without it, FFmpeg's MPEG-4 part 2 encoder, and
-// muxed by libavformat. Not OpenCV's videoio: Debian builds it on imgcodecs and its GDAL chain
-// (core/src/image_codecs.h).
+// An MP4 of H.264: each frame converted from BGR to YUV 4:2:0 (BT.601, limited range) by
+// OpenCV, encoded by libx264 and appended to an Mp4File (mp4_file.h), our own writer of the
+// one-track file. Not FFmpeg's libavformat and libavcodec: linking them loads 134 shared
+// libraries (every codec, network protocol and demuxer of Debian's FFmpeg), 27 MB resident in
+// every process before anything is encoded, against 1.5 MB for libx264
+// (docs/performance.md "Peak memory of `clothloop run`", session 17).
 struct VideoRecorder::Writer {
-  AVFormatContext* format = nullptr;
-  AVCodecContext* codec = nullptr;
-  AVStream* stream = nullptr;
-  AVFrame* frame = nullptr;
-  AVPacket* packet = nullptr;
-  SwsContext* convert = nullptr;
+  x264_t* encoder = nullptr;
+  x264_picture_t picture{};
+  cv::Mat1b yuv;  // the I420 planes of the frame being encoded
+  std::unique_ptr<render_detail::Mp4File> file;
   std::string path;
 
   ~Writer() {
-    sws_freeContext(convert);
-    av_packet_free(&packet);
-    av_frame_free(&frame);
-    avcodec_free_context(&codec);
-    if (format && format->pb) avio_closep(&format->pb);
-    avformat_free_context(format);
+    if (encoder) x264_encoder_close(encoder);
   }
 
-  void check(int result, const char* what) const {
-    if (result >= 0) return;
-    char message[AV_ERROR_MAX_STRING_SIZE] = {};
-    av_strerror(result, message, sizeof message);
-    throw std::runtime_error("video " + path + ": " + what + ": " + message);
-  }
+  [[noreturn]] void fail(const std::string& what) const { throw std::runtime_error("video " + path + ": " + what); }
 
-  /// Opens `encoder` for frames of `size` at `fps`; false if it cannot be opened.
-  bool open_codec(const AVCodec* encoder, cv::Size size, double fps) {
-    avcodec_free_context(&codec);
-    codec = avcodec_alloc_context3(encoder);
-    if (!codec) return false;
-    const AVRational rate = av_d2q(fps, 100000);
-    codec->width = size.width;
-    codec->height = size.height;
-    codec->pix_fmt = AV_PIX_FMT_YUV420P;
-    codec->framerate = rate;
-    codec->time_base = av_inv_q(rate);
-    codec->gop_size = 12;
-    codec->max_b_frames = 0;  // no reordering: packets leave the encoder in display order
-    if (encoder->id == AV_CODEC_ID_MPEG4) codec->bit_rate = 4'000'000;  // libx264 keeps its default quality
-    if (format->oformat->flags & AVFMT_GLOBALHEADER) codec->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
-    return avcodec_open2(codec, encoder, nullptr) >= 0;
-  }
-
-  /// Sends `input` (null: the end) to the encoder and writes every packet it returns.
-  void encode(AVFrame* input) {
-    check(avcodec_send_frame(codec, input), "encoding a frame");
-    while (true) {
-      const int received = avcodec_receive_packet(codec, packet);
-      if (received == AVERROR(EAGAIN) || received == AVERROR_EOF) return;
-      check(received, "encoding a frame");
-      if (packet->duration == 0) packet->duration = 1;  // one frame: players count the frames by it
-      av_packet_rescale_ts(packet, codec->time_base, stream->time_base);
-      packet->stream_index = stream->index;
-      check(av_interleaved_write_frame(format, packet), "writing a frame");
-    }
+  /// Writes the access unit x264 returned (`size` bytes of length-prefixed NAL units, which
+  /// x264 lays out one after the other from nals[0]).
+  void write(const x264_nal_t* nals, int size, const x264_picture_t& out) {
+    if (size < 0) fail("encoding a frame failed");
+    if (size > 0) file->add_sample(nals[0].p_payload, size_t(size), out.b_keyframe != 0);
   }
 };
 
@@ -99,41 +59,64 @@ VideoRecorder::VideoRecorder(const std::filesystem::path& path, double fps, cv::
 void VideoRecorder::open() {
   Writer& w = *writer_;
   w.path = path_.string();
-  av_log_set_level(AV_LOG_ERROR);  // libx264 and the muxer report their settings otherwise
-  w.check(avformat_alloc_output_context2(&w.format, nullptr, "mp4", temporary_.c_str()), "no MP4 muxer");
-  const std::pair<const char*, const char*> encoders[] = {{"avc1", "libx264"}, {"mp4v", "mpeg4"}};
-  for (const auto& [fourcc, name] : encoders) {
-    const AVCodec* encoder = avcodec_find_encoder_by_name(name);
-    if (encoder && w.open_codec(encoder, encoded_size_, fps_)) {
-      codec_ = fourcc;
-      break;
-    }
+  x264_param_t param;
+  if (x264_param_default_preset(&param, "medium", nullptr) < 0) w.fail("libx264 has no preset 'medium'");
+  param.i_log_level = X264_LOG_ERROR;
+  param.i_csp = X264_CSP_I420;
+  param.i_width = encoded_size_.width;
+  param.i_height = encoded_size_.height;
+  // A constant rate in thousandths of a frame per second, as the MP4's timescale (mp4_file.h).
+  param.i_fps_num = uint32_t(std::lround(fps_ * 1000.0));
+  param.i_fps_den = 1000;
+  param.i_timebase_num = param.i_fps_den;
+  param.i_timebase_den = param.i_fps_num;
+  param.b_vfr_input = 0;
+  param.i_keyint_max = 12;  // a key frame every 12: a player seeks to any moment quickly
+  param.i_bframe = 0;       // no reordering: samples are in display order, no composition times
+  param.b_annexb = 0;       // NAL units with 4-byte lengths, as MP4 samples hold them
+  param.b_repeat_headers = 0;  // the parameter sets go once into the file's 'avcC'
+  // Memory: libx264 holds a full frame (planes, half-pel planes, motion data: about 1.2 MB at
+  // the episode's 960 × 240) per frame thread, look-ahead frame and reference. Its defaults
+  // (about 3 threads, 12 frames of look-ahead after the key-frame cap, 3 references) took
+  // 29 MB for the episode video; one thread, 2 frames of look-ahead and 2 references take
+  // 12.5 MB. That costs 2.5 dB of PSNR at the same CRF, so the CRF is 21 instead of 23: 48.9
+  // against 49.8 dB, at 226 against 232 kbit/s (docs/performance.md "Peak memory").
+  param.i_threads = 1;
+  param.rc.i_lookahead = 2;
+  param.i_frame_reference = 2;
+  param.rc.f_rf_constant = 21;
+  if (x264_param_apply_profile(&param, "high") < 0) w.fail("libx264 cannot encode H.264 High profile");
+  w.encoder = x264_encoder_open(&param);
+  if (!w.encoder) w.fail("libx264 could not be opened for " + std::to_string(encoded_size_.width) + "x" +
+                         std::to_string(encoded_size_.height) + " frames");
+  x264_nal_t* nals = nullptr;
+  int count = 0;
+  if (x264_encoder_headers(w.encoder, &nals, &count) < 0) w.fail("libx264 gave no stream headers");
+  render_detail::H264Parameters parameters;
+  for (int i = 0; i < count; ++i) {
+    // Without Annex B each payload starts with its 4-byte length; the 'avcC' wants the unit alone.
+    const std::vector<uint8_t> unit(nals[i].p_payload + 4, nals[i].p_payload + nals[i].i_payload);
+    if (nals[i].i_type == NAL_SPS) parameters.sps = unit;
+    if (nals[i].i_type == NAL_PPS) parameters.pps = unit;
   }
-  if (codec_.empty())
-    throw std::runtime_error("video " + path_.string() + ": no MP4 encoder (avc1, mp4v) could be opened");
-  if (codec_ != "avc1")
-    spdlog::warn("H.264 encoding (libx264) is unavailable in FFmpeg; {} uses MPEG-4 part 2 (mp4v)", path_.string());
-  w.stream = avformat_new_stream(w.format, nullptr);
-  if (!w.stream) throw std::runtime_error("video " + path_.string() + ": cannot add a stream");
-  w.stream->time_base = w.codec->time_base;
-  w.check(avcodec_parameters_from_context(w.stream->codecpar, w.codec), "stream parameters");
-  w.check(avio_open(&w.format->pb, temporary_.c_str(), AVIO_FLAG_WRITE), "cannot open the file");
-  w.check(avformat_write_header(w.format, nullptr), "writing the header");
-  w.frame = av_frame_alloc();
-  w.packet = av_packet_alloc();
-  if (!w.frame || !w.packet) throw std::runtime_error("video " + path_.string() + ": out of memory");
-  w.frame->format = AV_PIX_FMT_YUV420P;
-  w.frame->width = encoded_size_.width;
-  w.frame->height = encoded_size_.height;
-  w.check(av_frame_get_buffer(w.frame, 0), "frame buffer");
-  w.convert = sws_getContext(encoded_size_.width, encoded_size_.height, AV_PIX_FMT_BGR24, encoded_size_.width,
-                             encoded_size_.height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
-  if (!w.convert) throw std::runtime_error("video " + path_.string() + ": no BGR to YUV conversion");
+  w.file = std::make_unique<render_detail::Mp4File>(temporary_, encoded_size_.width, encoded_size_.height, fps_,
+                                                    std::move(parameters));
+  codec_ = "avc1";
+  x264_picture_init(&w.picture);
+  w.picture.img.i_csp = X264_CSP_I420;
+  w.picture.img.i_plane = 3;
+  w.yuv.create(encoded_size_.height * 3 / 2, encoded_size_.width);
+  const int luma = encoded_size_.width * encoded_size_.height;
+  w.picture.img.plane[0] = w.yuv.data;
+  w.picture.img.plane[1] = w.yuv.data + luma;
+  w.picture.img.plane[2] = w.yuv.data + luma + luma / 4;
+  w.picture.img.i_stride[0] = encoded_size_.width;
+  w.picture.img.i_stride[1] = w.picture.img.i_stride[2] = encoded_size_.width / 2;
 }
 
 VideoRecorder::~VideoRecorder() {
   if (finished_ || !writer_) return;
-  writer_.reset();  // closes the file without its trailer
+  writer_.reset();  // closes the file without its index
   std::error_code ignored;
   std::filesystem::remove(temporary_, ignored);
 }
@@ -149,21 +132,26 @@ void VideoRecorder::add_frame(const cv::Mat3b& frame) {
     cv::copyMakeBorder(frame, padded, 0, encoded_size_.height - size_.height, 0,
                        encoded_size_.width - size_.width, cv::BORDER_CONSTANT, cv::Scalar(0, 0, 0));
   Writer& w = *writer_;
-  w.check(av_frame_make_writable(w.frame), "frame buffer");
-  const uint8_t* source[] = {padded.data};
-  const int stride[] = {int(padded.step[0])};
-  sws_scale(w.convert, source, stride, 0, padded.rows, w.frame->data, w.frame->linesize);
-  w.frame->pts = frames_;
-  w.encode(w.frame);
+  cv::cvtColor(padded, w.yuv, cv::COLOR_BGR2YUV_I420);  // into the planes the picture points at
+  if (w.yuv.data != w.picture.img.plane[0]) w.fail("the frame buffer moved");
+  w.picture.i_pts = frames_;
+  x264_nal_t* nals = nullptr;
+  int count = 0;
+  x264_picture_t out;
+  w.write(nals, x264_encoder_encode(w.encoder, &nals, &count, &w.picture, &out), out);
   ++frames_;
 }
 
 void VideoRecorder::finish() {
   if (finished_) return;
   Writer& w = *writer_;
-  w.encode(nullptr);  // drain the encoder's delayed frames
-  w.check(av_write_trailer(w.format), "writing the trailer");
-  w.check(avio_closep(&w.format->pb), "closing the file");
+  while (x264_encoder_delayed_frames(w.encoder) > 0) {  // the frames still in the look-ahead
+    x264_nal_t* nals = nullptr;
+    int count = 0;
+    x264_picture_t out;
+    w.write(nals, x264_encoder_encode(w.encoder, &nals, &count, nullptr, &out), out);
+  }
+  w.file->finish();
   finished_ = true;
   commit_temporary(temporary_, path_);
 }

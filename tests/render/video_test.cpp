@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <opencv2/videoio.hpp>
 
 namespace clothloop {
@@ -39,7 +40,7 @@ TEST(VideoRecorder, WritesAnMp4ThatDecodesWithTheExpectedFramesAndSize) {
   const cv::Size size(320, 240);
   {
     VideoRecorder video(path, 25.0, size);
-    EXPECT_EQ(video.codec(), "avc1") << "H.264 should be available through Debian's FFmpeg";
+    EXPECT_EQ(video.codec(), "avc1");
     for (int i = 0; i < 17; ++i) video.add_frame(test_frame(size, i));
     EXPECT_FALSE(fs::exists(path));  // still under its temporary name
     video.finish();
@@ -72,6 +73,56 @@ TEST(VideoRecorder, PadsOddSizesAndRejectsWrongFrames) {
   int frames = 0;
   for (cv::Mat decoded; capture.read(decoded);) ++frames;
   EXPECT_EQ(frames, 5);
+}
+
+TEST(VideoRecorder, DecodesToTheColoursAndFrameRateThatWereEncoded) {
+  // The colour conversion (BGR → YUV 4:2:0 → BGR again in the decoder) and the file's timing:
+  // a wrong plane order or chroma layout would tint the square, a wrong timescale the rate.
+  const fs::path path = scratch_dir("colours") / "colours.mp4";
+  const cv::Size size(320, 240);
+  const int count = 30;
+  {
+    VideoRecorder video(path, 20.0, size);
+    for (int i = 0; i < count; ++i) video.add_frame(test_frame(size, i));
+    video.finish();
+  }
+  cv::VideoCapture capture(path.string());
+  ASSERT_TRUE(capture.isOpened());
+  EXPECT_NEAR(capture.get(cv::CAP_PROP_FPS), 20.0, 1e-6);
+  EXPECT_EQ(int(capture.get(cv::CAP_PROP_FRAME_COUNT)), count);
+  int frames = 0;
+  for (cv::Mat3b decoded; capture.read(decoded); ++frames) {
+    const cv::Point centre((frames * 7) % (size.width - 16) + 8, size.height / 3 + 8);
+    const cv::Vec3b square = decoded(centre), background = decoded(size.height - 10, 10);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(square[c], test_frame(size, frames)(centre)[c], 16) << "frame " << frames << ", channel " << c;
+      EXPECT_NEAR(background[c], 40, 6) << "frame " << frames << ", channel " << c;
+    }
+  }
+  EXPECT_EQ(frames, count);
+}
+
+TEST(VideoRecorder, AFileThatCannotBeWrittenIsAnErrorNamingIt) {
+  // Its folder is a regular file, so neither the folder nor the file can be made.
+  const fs::path blocker = scratch_dir("unwritable") / "no_such_folder";
+  std::ofstream(blocker) << "a file, not a folder";
+  const fs::path path = blocker / "video.mp4";
+  try {
+    VideoRecorder video(path, 10.0, {64, 48});
+    FAIL() << "no error for " << path;
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("no_such_folder"), std::string::npos) << error.what();
+  }
+  // The folder exists, but a folder stands where the video's temporary file would go.
+  const fs::path dir = scratch_dir("occupied");
+  fs::create_directory(dir / (".video.tmp" + std::to_string(::getpid()) + ".mp4"));
+  try {
+    VideoRecorder video(dir / "video.mp4", 10.0, {64, 48});
+    FAIL() << "no error for " << dir / "video.mp4";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("occupied"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("cannot open"), std::string::npos) << error.what();
+  }
 }
 
 TEST(VideoRecorder, AbandonedRecordingLeavesNoFile) {

@@ -8,16 +8,15 @@
 
 namespace clothloop {
 
-/// Writes an MP4 video through FFmpeg's libraries, preferring H.264 ('avc1', libx264) and falling
-/// back to MPEG-4 part 2 ('mp4v', logging a spdlog warning) when H.264 cannot be opened.
-/// The file is written under a temporary name beside `path` and renamed by finish(), so an
+/// Writes an MP4 video of H.264 ('avc1', encoded by libx264 at its default quality, a key frame
+/// every 12 frames, no B-frames), each frame converted from BGR to YUV 4:2:0. The file is written under a temporary name beside `path` and renamed by finish(), so an
 /// interrupted run never leaves a half-written video; a recorder destroyed without finish()
 /// deletes its temporary file. Frames must all have the size given at construction;
 /// odd widths or heights are padded by one black pixel (H.264 4:2:0 needs even sizes).
 class VideoRecorder {
  public:
-  /// Throws std::runtime_error if no MP4 encoder can be opened, std::invalid_argument for a
-  /// non-positive fps or size.
+  /// Throws std::runtime_error if libx264 cannot be opened or the file cannot be written (both
+  /// naming the file), std::invalid_argument for a non-positive fps or size.
   VideoRecorder(const std::filesystem::path& path, double fps, cv::Size frame_size);
   ~VideoRecorder();
   VideoRecorder(const VideoRecorder&) = delete;
@@ -30,7 +29,7 @@ class VideoRecorder {
 
   int frame_count() const { return frames_; }
   cv::Size frame_size() const { return size_; }
-  /// The codec in use: "avc1" (H.264) or "mp4v".
+  /// The codec in use: "avc1" (H.264).
   const std::string& codec() const { return codec_; }
 
  private:
