@@ -23,6 +23,7 @@ add_library(clothloop_app STATIC
   episode.cpp
   episode_log.cpp
   episode_recorder.cpp
+  hdf5_library.cpp
   lookahead.cpp
   physical_checks_json.cpp
   pull_outcome.cpp
@@ -44,7 +45,11 @@ target_include_directories(clothloop_app PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${
 find_package(Threads REQUIRED)  # the look-ahead's candidate threads
 target_link_libraries(clothloop_app PUBLIC
   Threads::Threads clothloop_planner clothloop_perception clothloop_render clothloop_sim clothloop_image_io clothloop_core
-  opencv_imgproc nlohmann_json::nlohmann_json CLI11::CLI11 spdlog::spdlog fmt::fmt PkgConfig::HDF5)
+  opencv_imgproc nlohmann_json::nlohmann_json CLI11::CLI11 spdlog::spdlog fmt::fmt ${CMAKE_DL_LIBS})
+# HDF5 is loaded by --record when a recording starts (app/hdf5_library.h), not linked: its
+# headers here, its SONAME for dlopen.
+target_include_directories(clothloop_app PRIVATE ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(clothloop_app PRIVATE CLOTHLOOP_HDF5_SONAME="${CLOTHLOOP_HDF5_SONAME}")
 
 add_executable(clothloop main.cpp)
 target_link_libraries(clothloop PRIVATE clothloop_app)

@@ -1,19 +1,19 @@
 #include "app/episode_recorder.h"
 
-#include <hdf5.h>
-
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <stdexcept>
 #include <vector>
 
+#include "app/hdf5_library.h"
 #include "clothloop/core/files.h"
 
 namespace clothloop::app {
 namespace {
 
 constexpr double kNone = NAN;  // a missing value in a float series (no action, not normalised)
+constexpr unsigned kTruncate = 0x0002u;  // hdf5.h's H5F_ACC_TRUNC, whose macro calls the library
 
 /// Throws if an HDF5 call failed (they return a negative id or status).
 hid_t checked(hid_t result, const char* what) {
@@ -38,51 +38,51 @@ class Handle {
 /// Creation properties of datasets and groups without modification times, which HDF5 stores
 /// by default: the same episode then gives the same file, byte for byte.
 hid_t untimed(hid_t property_class) {
-  const hid_t properties = checked(H5Pcreate(property_class), "create properties");
-  checked(H5Pset_obj_track_times(properties, false), "turn off time tracking");
+  const hid_t properties = checked(hdf5().Pcreate(property_class), "create properties");
+  checked(hdf5().Pset_obj_track_times(properties, false), "turn off time tracking");
   return properties;
 }
 
 hid_t create_group(hid_t location, const char* name) {
-  const Handle properties(untimed(H5P_GROUP_CREATE), H5Pclose, "create group properties");
-  return checked(H5Gcreate2(location, name, H5P_DEFAULT, properties, H5P_DEFAULT), name);
+  const Handle properties(untimed(hdf5().group_create), hdf5().Pclose, "create group properties");
+  return checked(hdf5().Gcreate2(location, name, H5P_DEFAULT, properties, H5P_DEFAULT), name);
 }
 
 void write_array(hid_t location, const std::string& name, hid_t type, const std::vector<hsize_t>& dims,
                  const void* data) {
-  const Handle space(H5Screate_simple(int(dims.size()), dims.data(), nullptr), H5Sclose, "create a dataspace");
-  const Handle properties(untimed(H5P_DATASET_CREATE), H5Pclose, "create dataset properties");
-  const Handle set(H5Dcreate2(location, name.c_str(), type, space, H5P_DEFAULT, properties, H5P_DEFAULT), H5Dclose,
+  const Handle space(hdf5().Screate_simple(int(dims.size()), dims.data(), nullptr), hdf5().Sclose, "create a dataspace");
+  const Handle properties(untimed(hdf5().dataset_create), hdf5().Pclose, "create dataset properties");
+  const Handle set(hdf5().Dcreate2(location, name.c_str(), type, space, H5P_DEFAULT, properties, H5P_DEFAULT), hdf5().Dclose,
                    ("create " + name).c_str());
   if (!dims.empty() && dims[0] == 0) return;  // nothing to write (an empty series)
-  checked(H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), ("write " + name).c_str());
+  checked(hdf5().Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), ("write " + name).c_str());
 }
 
 void write_series(hid_t location, const std::string& name, const std::vector<double>& values, hsize_t columns = 1) {
   std::vector<hsize_t> dims{values.size() / columns};
   if (columns > 1) dims.push_back(columns);
-  write_array(location, name, H5T_NATIVE_DOUBLE, dims, values.data());
+  write_array(location, name, hdf5().native_double, dims, values.data());
 }
 
 void write_series(hid_t location, const std::string& name, const std::vector<int>& values) {
-  write_array(location, name, H5T_NATIVE_INT, {values.size()}, values.data());
+  write_array(location, name, hdf5().native_int, {values.size()}, values.data());
 }
 
 void write_attribute(hid_t location, const char* name, const std::string& value) {
-  const Handle type(H5Tcopy(H5T_C_S1), H5Tclose, "copy the string type");
-  checked(H5Tset_size(type, H5T_VARIABLE), "make a string type");
-  checked(H5Tset_cset(type, H5T_CSET_UTF8), "make a string type");
-  const Handle space(H5Screate(H5S_SCALAR), H5Sclose, "create a dataspace");
-  const Handle attribute(H5Acreate2(location, name, type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose, name);
+  const Handle type(hdf5().Tcopy(hdf5().c_string), hdf5().Tclose, "copy the string type");
+  checked(hdf5().Tset_size(type, H5T_VARIABLE), "make a string type");
+  checked(hdf5().Tset_cset(type, H5T_CSET_UTF8), "make a string type");
+  const Handle space(hdf5().Screate(H5S_SCALAR), hdf5().Sclose, "create a dataspace");
+  const Handle attribute(hdf5().Acreate2(location, name, type, space, H5P_DEFAULT, H5P_DEFAULT), hdf5().Aclose, name);
   const char* text = value.c_str();
-  checked(H5Awrite(attribute, type, &text), name);
+  checked(hdf5().Awrite(attribute, type, &text), name);
 }
 
 void write_attribute(hid_t location, const char* name, double value) {
-  const Handle space(H5Screate(H5S_SCALAR), H5Sclose, "create a dataspace");
-  const Handle attribute(H5Acreate2(location, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+  const Handle space(hdf5().Screate(H5S_SCALAR), hdf5().Sclose, "create a dataspace");
+  const Handle attribute(hdf5().Acreate2(location, name, hdf5().native_double, space, H5P_DEFAULT, H5P_DEFAULT), hdf5().Aclose,
                          name);
-  checked(H5Awrite(attribute, H5T_NATIVE_DOUBLE, &value), name);
+  checked(hdf5().Awrite(attribute, hdf5().native_double, &value), name);
 }
 
 /// A dataset that grows by one row (along its first axis) per iteration, chunked by row and
@@ -93,28 +93,28 @@ class GrowingDataset {
       : type_(type), row_(std::move(row_shape)) {
     std::vector<hsize_t> dims{0}, max_dims{H5S_UNLIMITED}, chunk{1};
     for (hsize_t n : row_) dims.push_back(n), max_dims.push_back(n), chunk.push_back(n);
-    const Handle space(H5Screate_simple(int(dims.size()), dims.data(), max_dims.data()), H5Sclose,
+    const Handle space(hdf5().Screate_simple(int(dims.size()), dims.data(), max_dims.data()), hdf5().Sclose,
                        "create a dataspace");
-    const Handle properties(untimed(H5P_DATASET_CREATE), H5Pclose, "create dataset properties");
-    checked(H5Pset_chunk(properties, int(chunk.size()), chunk.data()), "set a chunk size");
-    checked(H5Pset_shuffle(properties), "set the shuffle filter");
-    checked(H5Pset_deflate(properties, 1), "set deflate compression");
-    set_ = checked(H5Dcreate2(file, name, type, space, H5P_DEFAULT, properties, H5P_DEFAULT), name);
+    const Handle properties(untimed(hdf5().dataset_create), hdf5().Pclose, "create dataset properties");
+    checked(hdf5().Pset_chunk(properties, int(chunk.size()), chunk.data()), "set a chunk size");
+    checked(hdf5().Pset_shuffle(properties), "set the shuffle filter");
+    checked(hdf5().Pset_deflate(properties, 1), "set deflate compression");
+    set_ = checked(hdf5().Dcreate2(file, name, type, space, H5P_DEFAULT, properties, H5P_DEFAULT), name);
   }
-  ~GrowingDataset() { H5Dclose(set_); }
+  ~GrowingDataset() { hdf5().Dclose(set_); }
   GrowingDataset(const GrowingDataset&) = delete;
   GrowingDataset& operator=(const GrowingDataset&) = delete;
 
   void append(const void* row) {
     std::vector<hsize_t> dims{rows_ + 1}, start{rows_}, count{1};
     for (hsize_t n : row_) dims.push_back(n), start.push_back(0), count.push_back(n);
-    checked(H5Dset_extent(set_, dims.data()), "extend a dataset");
-    const Handle file_space(H5Dget_space(set_), H5Sclose, "get a dataspace");
-    checked(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+    checked(hdf5().Dset_extent(set_, dims.data()), "extend a dataset");
+    const Handle file_space(hdf5().Dget_space(set_), hdf5().Sclose, "get a dataspace");
+    checked(hdf5().Sselect_hyperslab(file_space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
             "select a row");
-    const Handle row_space(H5Screate_simple(int(count.size()), count.data(), nullptr), H5Sclose,
+    const Handle row_space(hdf5().Screate_simple(int(count.size()), count.data(), nullptr), hdf5().Sclose,
                            "create a dataspace");
-    checked(H5Dwrite(set_, type_, row_space, file_space, H5P_DEFAULT, row), "append a row");
+    checked(hdf5().Dwrite(set_, type_, row_space, file_space, H5P_DEFAULT, row), "append a row");
     ++rows_;
   }
 
@@ -142,18 +142,18 @@ struct EpisodeRecorder::File {
       grasp_travel_m, grasp_error_m;
 
   ~File() {
-    if (id >= 0) H5Fclose(id);
+    if (id >= 0) hdf5().Fclose(id);
   }
 };
 
 EpisodeRecorder::EpisodeRecorder(const std::filesystem::path& path, const Camera& camera, const RecordingInfo& info)
     : file_(std::make_unique<File>()) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr dumps
+  hdf5().Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr dumps
   File& f = *file_;
   f.path = path;
   f.temporary = temporary_beside(path);
   f.camera = camera;
-  f.id = H5Fcreate(f.temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  f.id = hdf5().Fcreate(f.temporary.c_str(), kTruncate, H5P_DEFAULT, H5P_DEFAULT);
   if (f.id < 0) throw std::runtime_error("cannot create " + f.temporary.string());
   write_attribute(f.id, "format", "clothloop episode");
   write_attribute(f.id, "format_version", 1.0);
@@ -161,9 +161,9 @@ EpisodeRecorder::EpisodeRecorder(const std::filesystem::path& path, const Camera
   write_attribute(f.id, "scene", info.scene_source);
   write_attribute(f.id, "seed", std::to_string(info.seed));  // a string: 64-bit seeds do not fit a double
   const hsize_t h = hsize_t(camera.height), w = hsize_t(camera.width);
-  f.depth = std::make_unique<GrowingDataset>(f.id, "depth", H5T_NATIVE_FLOAT, std::vector<hsize_t>{h, w});
-  f.rgb = std::make_unique<GrowingDataset>(f.id, "rgb", H5T_NATIVE_UINT8, std::vector<hsize_t>{h, w, 3});
-  f.mask = std::make_unique<GrowingDataset>(f.id, "mask", H5T_NATIVE_UINT8, std::vector<hsize_t>{h, w});
+  f.depth = std::make_unique<GrowingDataset>(f.id, "depth", hdf5().native_float, std::vector<hsize_t>{h, w});
+  f.rgb = std::make_unique<GrowingDataset>(f.id, "rgb", hdf5().native_uint8, std::vector<hsize_t>{h, w, 3});
+  f.mask = std::make_unique<GrowingDataset>(f.id, "mask", hdf5().native_uint8, std::vector<hsize_t>{h, w});
 }
 
 EpisodeRecorder::~EpisodeRecorder() = default;
@@ -185,11 +185,11 @@ void EpisodeRecorder::add(const cv::Mat1f& depth_m, const cv::Mat3b& bgr, const 
 
   if (!f.positions) {  // the mesh is known at the first row: its faces once, a positions dataset
     f.nodes = state.size();
-    f.positions = std::make_unique<GrowingDataset>(f.id, "positions", H5T_NATIVE_DOUBLE,
+    f.positions = std::make_unique<GrowingDataset>(f.id, "positions", hdf5().native_double,
                                                    std::vector<hsize_t>{f.nodes, 3});
     std::vector<int> faces;
     for (const auto& face : state.mesh.faces) faces.insert(faces.end(), {face[0], face[1], face[2]});
-    write_array(f.id, "faces", H5T_NATIVE_INT, {state.mesh.faces.size(), 3}, faces.data());
+    write_array(f.id, "faces", hdf5().native_int, {state.mesh.faces.size(), 3}, faces.data());
   }
   if (state.size() != f.nodes) throw std::logic_error("EpisodeRecorder::add: the cloth changed its node count");
   std::vector<double> xyz;
@@ -233,7 +233,7 @@ void EpisodeRecorder::finish(const std::string& halt_reason) {
   write_series(f.id, "sim_time_s", f.sim_time_s);
   write_series(f.id, "settled", f.settled);
 
-  const Handle flatness(create_group(f.id, "flatness"), H5Gclose,
+  const Handle flatness(create_group(f.id, "flatness"), hdf5().Gclose,
                         "create group flatness");
   write_series(flatness, "global_raw", f.global_raw);
   write_series(flatness, "global_normalised", f.global_normalised);
@@ -242,7 +242,7 @@ void EpisodeRecorder::finish(const std::string& halt_reason) {
   write_series(flatness, "coverage_raw", f.coverage_raw);
   write_series(flatness, "coverage_normalised", f.coverage_normalised);
 
-  const Handle action(create_group(f.id, "action"), H5Gclose,
+  const Handle action(create_group(f.id, "action"), hdf5().Gclose,
                       "create group action");
   write_series(action, "grasp_px", f.grasp_px, 2);
   write_series(action, "grasp_xy", f.grasp_xy, 2);
@@ -255,21 +255,21 @@ void EpisodeRecorder::finish(const std::string& halt_reason) {
   write_series(action, "grasp_travel_m", f.grasp_travel_m, 2);
   write_series(action, "grasp_error_m", f.grasp_error_m);
 
-  const Handle state(create_group(f.id, "state"), H5Gclose,
+  const Handle state(create_group(f.id, "state"), hdf5().Gclose,
                      "create group state");
   write_series(state, "intersecting_triangle_pairs", f.intersecting_pairs);
   write_series(state, "max_strain", f.max_strain);
 
-  const Handle camera(create_group(f.id, "camera"), H5Gclose,
+  const Handle camera(create_group(f.id, "camera"), hdf5().Gclose,
                       "create group camera");
   const Camera& c = f.camera;
   const double K[9] = {c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1};
-  write_array(camera, "K", H5T_NATIVE_DOUBLE, {3, 3}, K);
+  write_array(camera, "K", hdf5().native_double, {3, 3}, K);
   const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> X_WC = c.camera_to_world.matrix();
-  write_array(camera, "X_WC", H5T_NATIVE_DOUBLE, {4, 4}, X_WC.data());
+  write_array(camera, "X_WC", hdf5().native_double, {4, 4}, X_WC.data());
 
   f.depth.reset(), f.rgb.reset(), f.mask.reset(), f.positions.reset();
-  const herr_t closed = H5Fclose(f.id);
+  const herr_t closed = hdf5().Fclose(f.id);
   f.id = -1;
   if (closed < 0) throw std::runtime_error("cannot write " + f.temporary.string());
   commit_temporary(f.temporary, f.path);
