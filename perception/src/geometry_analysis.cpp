@@ -72,7 +72,7 @@ GeometryResult analyse_geometry(const HeightMap& height, const GeometryParams& p
   r.surface_mm.setTo(nan, mask == 0);
 
   // 2. Curvatures, shape index, types, convex mask, contours.
-  Derivatives& derivatives = scratch_derivatives();  // detect_ridges below reuses them
+  Derivatives& derivatives = scratch_images().derivatives(mask.size());  // detect_ridges reuses them
   gaussian_derivatives(surface, params.derivative_sigma_px, params.derivative_kernel_px / 2,
                        height.mm_per_px, derivatives);
   Curvatures c;

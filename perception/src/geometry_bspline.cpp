@@ -298,11 +298,10 @@ cv::Mat1f fit_surface_everywhere(const cv::Mat1f& height_mm, const cv::Mat1b& va
                                  const GeometryParams& params) {
   const int P = params.patch_size_px;
   const PatchModel model = make_patch_model(P, params.control_points);
-  // Accumulators, kept per thread between calls (fresh multi-MB buffers cost page faults).
-  thread_local cv::Mat1d sum;
-  thread_local cv::Mat1i count;
-  sum.create(height_mm.size());
-  count.create(height_mm.size());
+  // Accumulators in this thread's scratch buffer (ScratchImages), which the derivatives reuse.
+  cv::Mat1d sum;
+  cv::Mat1i count;
+  scratch_images().accumulators(height_mm.size(), sum, count);
   sum.setTo(0.0);
   count.setTo(0);
   for (int tiling = 0; tiling < params.tilings; ++tiling) {

@@ -98,9 +98,31 @@ float bilinear(const cv::Mat1f& image, double u, double v) {
 
 }  // namespace
 
-Derivatives& scratch_derivatives() {
-  thread_local Derivatives derivatives;
-  return derivatives;
+float* ScratchImages::reserve(size_t floats) {
+  if (buffer_.size() < floats) buffer_.resize(floats);
+  return buffer_.data();
+}
+
+Derivatives& ScratchImages::derivatives(cv::Size size) {
+  const size_t area = size_t(size.area());
+  float* data = reserve(5 * area);
+  // Headers over the buffer: cv::sepFilter2D writes into them in place (same size and type).
+  Derivatives& d = derivatives_;
+  cv::Mat1f* images[5] = {&d.hx, &d.hy, &d.hxx, &d.hxy, &d.hyy};
+  for (int k = 0; k < 5; ++k) *images[k] = cv::Mat1f(size.height, size.width, data + size_t(k) * area);
+  return d;
+}
+
+void ScratchImages::accumulators(cv::Size size, cv::Mat1d& sum, cv::Mat1i& count) {
+  const size_t area = size_t(size.area());
+  float* data = reserve(3 * area);  // a double takes two floats' room; vector storage suits both
+  sum = cv::Mat1d(size.height, size.width, reinterpret_cast<double*>(data));
+  count = cv::Mat1i(size.height, size.width, reinterpret_cast<int*>(data + 2 * area));
+}
+
+ScratchImages& scratch_images() {
+  thread_local ScratchImages scratch;
+  return scratch;
 }
 
 void gaussian_derivatives(const cv::Mat1f& surface_mm, double sigma_px, int radius_px,
@@ -188,9 +210,9 @@ cv::Mat1b detect_ridges(const cv::Mat1f& surface_everywhere_mm, const cv::Mat1b&
   cv::Mat1b ridges(mask.size(), uchar(0));
   const int radius0 = params.derivative_kernel_px / 2;
   // Scratch buffers shared by the levels and kept per thread between calls (see
-  // scratch_derivatives()). Of the curvatures only κa is kept as an image (its neighbours
-  // are compared below); the direction is needed at the pixels above the threshold alone.
-  Derivatives& derivatives = scratch_derivatives();
+  // ScratchImages). Of the curvatures only κa is kept as an image (its neighbours are
+  // compared below); the direction is needed at the pixels above the threshold alone.
+  Derivatives& derivatives = scratch_images().derivatives(mask.size());
   thread_local cv::Mat1f kappa_a;
   for (int level = 0; level < params.pyramid_levels; ++level) {
     // Level i of the pyramid, realised at full resolution: the derivative scale grows by the

@@ -27,10 +27,24 @@ cv::Mat1f fit_surface_everywhere(const cv::Mat1f& height_mm, const cv::Mat1b& va
 struct Derivatives {
   cv::Mat1f hx, hy, hxx, hxy, hyy;
 };
-/// This thread's scratch derivative images, shared by the stages of an analysis (each uses
-/// them only until its curvatures are computed) and kept between calls: fresh multi-MB
-/// allocations each call cost more in page faults than the filtering itself.
-Derivatives& scratch_derivatives();
+/// This thread's scratch images, in one buffer kept between calls (fresh multi-MB allocations
+/// each call cost more in page faults than the filtering itself) and shared by the stages of
+/// an analysis, which use them one after the other: the B-spline fit's accumulators, then the
+/// derivative images of each curvature stage (each uses them only until its curvatures are
+/// computed). Asking for one view invalidates the others.
+class ScratchImages {
+ public:
+  /// Derivative images of `size` over the buffer.
+  Derivatives& derivatives(cv::Size size);
+  /// The fit's per-pixel sum of patch values and count of patches, of `size`, over the buffer.
+  void accumulators(cv::Size size, cv::Mat1d& sum, cv::Mat1i& count);
+
+ private:
+  float* reserve(size_t floats);
+  std::vector<float> buffer_;
+  Derivatives derivatives_;
+};
+ScratchImages& scratch_images();
 /// Writes into `out`, reusing its buffers when they already have the right size.
 void gaussian_derivatives(const cv::Mat1f& surface_mm, double sigma_px, int radius_px,
                           double mm_per_px, Derivatives& out);
