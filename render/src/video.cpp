@@ -18,6 +18,11 @@ namespace clothloop {
 // libraries (every codec, network protocol and demuxer of Debian's FFmpeg), 27 MB resident in
 // every process before anything is encoded, against 1.5 MB for libx264
 // (docs/performance.md "Peak memory of `clothloop run`", session 17).
+namespace {
+// The frame rates an MP4 of timescale fps × 1000 (mp4_file.h) can hold in 32 bits.
+constexpr double kMinFps = 0.001, kMaxFps = 1e6;
+}  // namespace
+
 struct VideoRecorder::Writer {
   x264_t* encoder = nullptr;
   x264_picture_t picture{};
@@ -41,8 +46,9 @@ struct VideoRecorder::Writer {
 
 VideoRecorder::VideoRecorder(const std::filesystem::path& path, double fps, cv::Size frame_size)
     : writer_(std::make_unique<Writer>()), path_(path), size_(frame_size), fps_(fps) {
-  if (!(fps > 0) || frame_size.width < 1 || frame_size.height < 1)
-    throw std::invalid_argument("video " + path.string() + ": fps and frame size must be positive");
+  if (!(fps >= kMinFps && fps <= kMaxFps) || frame_size.width < 1 || frame_size.height < 1 ||
+      frame_size.width > 0xFFFE || frame_size.height > 0xFFFE)
+    throw std::invalid_argument("video " + path.string() + ": fps must be in [0.001, 1e6] and the frame size in [1, 65534]");
   // 4:2:0 chroma subsampling needs even sizes; odd frames get one black row/column.
   encoded_size_ = {frame_size.width + frame_size.width % 2, frame_size.height + frame_size.height % 2};
   temporary_ = temporary_beside(path);
@@ -138,7 +144,8 @@ void VideoRecorder::add_frame(const cv::Mat3b& frame) {
   x264_nal_t* nals = nullptr;
   int count = 0;
   x264_picture_t out;
-  w.write(nals, x264_encoder_encode(w.encoder, &nals, &count, &w.picture, &out), out);
+  const int size = x264_encoder_encode(w.encoder, &nals, &count, &w.picture, &out);
+  w.write(nals, size, out);
   ++frames_;
 }
 
@@ -149,7 +156,8 @@ void VideoRecorder::finish() {
     x264_nal_t* nals = nullptr;
     int count = 0;
     x264_picture_t out;
-    w.write(nals, x264_encoder_encode(w.encoder, &nals, &count, nullptr, &out), out);
+    const int size = x264_encoder_encode(w.encoder, &nals, &count, nullptr, &out);
+    w.write(nals, size, out);
   }
   w.file->finish();
   finished_ = true;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/videoio.hpp>
@@ -123,6 +124,15 @@ TEST(VideoRecorder, AFileThatCannotBeWrittenIsAnErrorNamingIt) {
     EXPECT_NE(std::string(error.what()).find("occupied"), std::string::npos) << error.what();
     EXPECT_NE(std::string(error.what()).find("cannot open"), std::string::npos) << error.what();
   }
+}
+
+TEST(VideoRecorder, RejectsRatesAndSizesAnMp4CannotHold) {
+  const fs::path dir = scratch_dir("bad_arguments");
+  for (const double fps : {0.0, -5.0, 0.0005, 2e6, std::nan("")})
+    EXPECT_THROW(VideoRecorder(dir / "bad.mp4", fps, {64, 48}), std::invalid_argument) << fps;
+  EXPECT_THROW(VideoRecorder(dir / "bad.mp4", 10.0, {0, 48}), std::invalid_argument);
+  EXPECT_THROW(VideoRecorder(dir / "bad.mp4", 10.0, {70000, 48}), std::invalid_argument);
+  EXPECT_TRUE(fs::is_empty(dir));
 }
 
 TEST(VideoRecorder, AbandonedRecordingLeavesNoFile) {

@@ -16,7 +16,8 @@ namespace clothloop {
 class VideoRecorder {
  public:
   /// Throws std::runtime_error if libx264 cannot be opened or the file cannot be written (both
-  /// naming the file), std::invalid_argument for a non-positive fps or size.
+  /// naming the file), std::invalid_argument for an fps outside [0.001, 10⁶] or a frame side
+  /// outside [1, 65534].
   VideoRecorder(const std::filesystem::path& path, double fps, cv::Size frame_size);
   ~VideoRecorder();
   VideoRecorder(const VideoRecorder&) = delete;
