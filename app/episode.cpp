@@ -374,9 +374,13 @@ EpisodeResult run_episode(const Scene& scene, const ClothState& initial, const E
   EpisodeResult result;
   for (int iteration = 0;; ++iteration) {
     EpisodeRecord record;
-    const EpisodeObservation o = run.observe(iteration, record);
+    EpisodeObservation o = run.observe(iteration, record);
     const std::optional<Action> action = run.decide(o, iteration, record, result.halt_reason);
     run.show(o, action, iteration);
+    // The analyses' images (curvatures, shapes, masks, clusters: about 10 MB at 640 × 480) are
+    // not needed by the pull, the settle or the log: the wrinkles and flatness are kept apart.
+    o.perception.geometry.reset();
+    o.perception.clustering.reset();
     const bool pulled = action && run.execute(*action, record, result);
     run.log(o, std::move(record), result, !pulled);
     if (!pulled) break;
