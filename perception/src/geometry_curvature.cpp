@@ -98,14 +98,14 @@ float bilinear(const cv::Mat1f& image, double u, double v) {
 
 }  // namespace
 
-float* ScratchImages::reserve(size_t floats) {
-  if (buffer_.size() < floats) buffer_.resize(floats);
+std::byte* ScratchImages::reserve(size_t bytes) {
+  if (buffer_.size() < bytes) buffer_.resize(bytes);
   return buffer_.data();
 }
 
 Derivatives& ScratchImages::derivatives(cv::Size size) {
   const size_t area = size_t(size.area());
-  float* data = reserve(5 * area);
+  float* data = reinterpret_cast<float*>(reserve(5 * area * sizeof(float)));
   // Headers over the buffer: cv::sepFilter2D writes into them in place (same size and type).
   Derivatives& d = derivatives_;
   cv::Mat1f* images[5] = {&d.hx, &d.hy, &d.hxx, &d.hxy, &d.hyy};
@@ -115,9 +115,9 @@ Derivatives& ScratchImages::derivatives(cv::Size size) {
 
 void ScratchImages::accumulators(cv::Size size, cv::Mat1d& sum, cv::Mat1i& count) {
   const size_t area = size_t(size.area());
-  float* data = reserve(3 * area);  // a double takes two floats' room; vector storage suits both
+  std::byte* data = reserve(area * (sizeof(double) + sizeof(int)));  // the doubles first: aligned
   sum = cv::Mat1d(size.height, size.width, reinterpret_cast<double*>(data));
-  count = cv::Mat1i(size.height, size.width, reinterpret_cast<int*>(data + 2 * area));
+  count = cv::Mat1i(size.height, size.width, reinterpret_cast<int*>(data + area * sizeof(double)));
 }
 
 ScratchImages& scratch_images() {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <cstddef>
 #include <vector>
 
 #include "clothloop/perception/geometry.h"
@@ -40,8 +41,9 @@ class ScratchImages {
   void accumulators(cv::Size size, cv::Mat1d& sum, cv::Mat1i& count);
 
  private:
-  float* reserve(size_t floats);
-  std::vector<float> buffer_;
+  /// Storage for `bytes` (suitably aligned for doubles), grown as needed.
+  std::byte* reserve(size_t bytes);
+  std::vector<std::byte> buffer_;  // bytes provide storage for the images of either view
   Derivatives derivatives_;
 };
 ScratchImages& scratch_images();

@@ -271,9 +271,9 @@ void BulletClothSimulator::step() {
 // links (btSoftBody::solveConstraints). With Bullet's own table contact that is the world's
 // step. Without it the world holds nothing else to step (the contact layer does the table),
 // and its step would add only collision detection that finds nothing, node and face trees,
-// bounds and normals nobody reads (about 6 % of a step's profile): so the soft body's own two stages are run
-// as btSoftRigidDynamicsWorld runs them, predictMotion's arithmetic repeated to the bit
-// (the world hands Bullet the step as a float, so Bullet's dt is float(dt)).
+// bounds and normals nobody reads (about 6 % of a step's profile): so the soft body's own two
+// stages are run as btSoftRigidDynamicsWorld runs them, predictMotion's arithmetic repeated to
+// the bit (the world hands Bullet the step as a float, so Bullet's dt is float(dt)).
 void BulletClothSimulator::advance_soft_body() {
   if (bullet_contact_) {
     world_->stepSimulation(dt_, 0, dt_);
