@@ -72,11 +72,9 @@ GeometryResult analyse_geometry(const HeightMap& height, const GeometryParams& p
   r.surface_mm.setTo(nan, mask == 0);
 
   // 2. Curvatures, shape index, types, convex mask, contours.
-  Derivatives& derivatives = scratch_images().derivatives(mask.size());  // detect_ridges reuses them
-  gaussian_derivatives(surface, params.derivative_sigma_px, params.derivative_kernel_px / 2,
-                       height.mm_per_px, derivatives);
   Curvatures c;
-  principal_curvatures(derivatives, mask, c);
+  principal_curvatures(surface, mask, params.derivative_sigma_px, params.derivative_kernel_px / 2,
+                       height.mm_per_px, c);
   r.kappa_a = c.kappa_a;
   r.kappa_b = c.kappa_b;
   r.direction_a = c.direction_a;

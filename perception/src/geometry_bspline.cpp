@@ -25,6 +25,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <opencv2/imgproc.hpp>
 
 #include "geometry_internal.h"
@@ -216,7 +217,7 @@ PatchFit fit_patch(const PatchModel& m, const cv::Mat1f& height, const cv::Mat1b
 /// The C1 blend of one patch's control net with its present neighbours (see the file comment).
 MatrixXd blend_patch(const std::vector<std::vector<PatchFit>>& fits, int py, int px) {
   const auto present = [&](int y, int x) {
-    return y >= 0 && x >= 0 && y < int(fits.size()) && x < int(fits[0].size()) &&
+    return y >= 0 && x >= 0 && y < int(fits.size()) && x < int(fits[size_t(y)].size()) &&
            fits[y][x].present;
   };
   // Two patches are joined across their common edge when both exist and both edge bands
@@ -284,6 +285,91 @@ void fill_from_nearest(cv::Mat1f& image, const cv::Mat1b& known) {
       if (!known(v, u)) image(v, u) = value_of_label[labels(v, u)];
 }
 
+/// One tiling of the image by patches, fitted and blended a row of patches at a time as the
+/// bands of rows reach them, so only the rows of patches a band needs are held: a row's
+/// blended control nets need the fits of the rows above and below it. Tiling k starts k pixels
+/// to the right of and below the first; earlier patches cover the image's first columns/rows.
+class TilingRows {
+ public:
+  TilingRows(const PatchModel& model, const cv::Mat1f& height, const cv::Mat1b& valid,
+             const GeometryParams& params, int tiling)
+      : model_(&model), height_(&height), valid_(&valid), params_(&params) {
+    const int P = model.size;
+    origin_ = tiling % P;
+    if (origin_ > 0) origin_ -= P;
+    patches_u_ = (height.cols - origin_ + P - 1) / P;
+    fits_.resize(size_t((height.rows - origin_ + P - 1) / P));
+    blended_.resize(fits_.size());
+  }
+
+  /// Adds the surface of every present patch on image rows [first, last) to `sum` and counts
+  /// it in `count` (both of last − first rows). Bands must come in order, top to bottom.
+  void accumulate(int first, int last, cv::Mat1d& sum, cv::Mat1i& count) {
+    const int P = model_->size;
+    const int lowest = std::max(0, (first - origin_) / P), highest = std::min(rows() - 1, (last - 1 - origin_) / P);
+    for (int py = 0; py < lowest; ++py) release(py);
+    for (int py = lowest; py <= highest; ++py) {
+      const std::vector<MatrixXd>& controls = blended(py);
+      for (int px = 0; px < patches_u_; ++px) {
+        if (controls[size_t(px)].size() == 0) continue;  // no fit here
+        const MatrixXd surface = model_->basis * controls[size_t(px)] * model_->basis.transpose();  // P × P
+        for (int r = 0; r < P; ++r) {
+          const int v = origin_ + py * P + r;
+          if (v < first || v >= last) continue;
+          double* s = sum.ptr<double>(v - first);
+          int* c = count.ptr<int>(v - first);
+          for (int k = 0; k < P; ++k) {
+            const int u = origin_ + px * P + k;
+            if (u < 0 || u >= height_->cols) continue;
+            s[u] += surface(r, k);
+            ++c[u];
+          }
+        }
+      }
+    }
+  }
+
+ private:
+  int rows() const { return int(fits_.size()); }
+
+  const std::vector<PatchFit>& fitted(int py) {
+    std::vector<PatchFit>& row = fits_[size_t(py)];
+    if (row.empty()) {
+      row.resize(size_t(patches_u_));
+      for (int px = 0; px < patches_u_; ++px)
+        row[size_t(px)] = fit_patch(*model_, *height_, *valid_, origin_ + px * model_->size,
+                                    origin_ + py * model_->size, *params_);
+    }
+    return row;
+  }
+
+  /// Row py's blended control nets (empty matrices where no patch was fitted).
+  const std::vector<MatrixXd>& blended(int py) {
+    std::vector<MatrixXd>& row = blended_[size_t(py)];
+    if (row.empty()) {
+      for (int y = std::max(0, py - 1); y <= std::min(rows() - 1, py + 1); ++y) fitted(y);
+      row.resize(size_t(patches_u_));
+      for (int px = 0; px < patches_u_; ++px)
+        if (fits_[size_t(py)][size_t(px)].present) row[size_t(px)] = blend_patch(fits_, py, px);
+    }
+    return row;
+  }
+
+  /// Frees what row py holds once no band needs it, nor its fits (row py + 1 is blended first).
+  void release(int py) {
+    std::vector<MatrixXd>().swap(blended_[size_t(py)]);
+    if (py + 1 < rows() && !blended_[size_t(py + 1)].empty()) std::vector<PatchFit>().swap(fits_[size_t(py)]);
+  }
+
+  const PatchModel* model_;
+  const cv::Mat1f* height_;
+  const cv::Mat1b* valid_;
+  const GeometryParams* params_;
+  int origin_ = 0, patches_u_ = 0;
+  std::vector<std::vector<PatchFit>> fits_;      // per row of patches; empty until needed, freed after
+  std::vector<std::vector<MatrixXd>> blended_;   // likewise
+};
+
 }  // namespace
 
 cv::Mat1b valid_pixels(const HeightMap& height) {
@@ -295,58 +381,36 @@ cv::Mat1b valid_pixels(const HeightMap& height) {
 }
 
 cv::Mat1f fit_surface_everywhere(const cv::Mat1f& height_mm, const cv::Mat1b& valid,
-                                 const GeometryParams& params) {
-  const int P = params.patch_size_px;
-  const PatchModel model = make_patch_model(P, params.control_points);
-  // Accumulators in this thread's scratch buffer (ScratchImages), which the derivatives reuse.
-  cv::Mat1d sum;
-  cv::Mat1i count;
-  scratch_images().accumulators(height_mm.size(), sum, count);
-  sum.setTo(0.0);
-  count.setTo(0);
-  for (int tiling = 0; tiling < params.tilings; ++tiling) {
-    // Tiling k starts k pixels to the right of and below the first; earlier patches cover
-    // the image's first columns/rows.
-    int origin = tiling % P;
-    if (origin > 0) origin -= P;
-    const int patches_u = (height_mm.cols - origin + P - 1) / P;
-    const int patches_v = (height_mm.rows - origin + P - 1) / P;
-    std::vector<std::vector<PatchFit>> fits(patches_v, std::vector<PatchFit>(patches_u));
-    for (int py = 0; py < patches_v; ++py)
-      for (int px = 0; px < patches_u; ++px)
-        fits[py][px] =
-            fit_patch(model, height_mm, valid, origin + px * P, origin + py * P, params);
-    for (int py = 0; py < patches_v; ++py)
-      for (int px = 0; px < patches_u; ++px) {
-        if (!fits[py][px].present) continue;
-        const MatrixXd control = blend_patch(fits, py, px);
-        const MatrixXd surface = model.basis * control * model.basis.transpose();  // P × P
-        for (int r = 0; r < P; ++r) {
-          const int v = origin + py * P + r;
-          if (v < 0 || v >= height_mm.rows) continue;
-          double* s = sum.ptr<double>(v);
-          int* c = count.ptr<int>(v);
-          for (int k = 0; k < P; ++k) {
-            const int u = origin + px * P + k;
-            if (u < 0 || u >= height_mm.cols) continue;
-            s[u] += surface(r, k);
-            ++c[u];
-          }
-        }
-      }
-  }
+                                 const GeometryParams& params, int band_rows) {
+  if (band_rows < 1) throw std::invalid_argument("fit bands need at least one row");
+  const PatchModel model = make_patch_model(params.patch_size_px, params.control_points);
+  std::vector<TilingRows> tilings;
+  for (int tiling = 0; tiling < params.tilings; ++tiling)
+    tilings.emplace_back(model, height_mm, valid, params, tiling);
   cv::Mat1f surface(height_mm.size(), 0.0f);
   cv::Mat1b known(height_mm.size(), uchar(0));
-  for (int v = 0; v < surface.rows; ++v)
-    for (int u = 0; u < surface.cols; ++u)
-      if (count(v, u) > 0) {
-        surface(v, u) = float(sum(v, u) / count(v, u));
-        known(v, u) = 255;
-      } else if (valid(v, u)) {
-        // Cloth pixel in no fitted patch (a sliver of cloth): keep the measurement.
-        surface(v, u) = height_mm(v, u);
-        known(v, u) = 255;
-      }
+  // The tilings' values summed a band of rows at a time, in this thread's scratch buffer
+  // (ScratchImages), which the derivatives reuse. Every pixel lies in one patch per tiling and
+  // gets their values in the order of the tilings, whatever the band height.
+  cv::Mat1d sum;
+  cv::Mat1i count;
+  for (int first = 0; first < height_mm.rows; first += band_rows) {
+    const int last = std::min(height_mm.rows, first + band_rows);
+    scratch_images().accumulators(cv::Size(height_mm.cols, last - first), sum, count);
+    sum.setTo(0.0);
+    count.setTo(0);
+    for (TilingRows& tiling : tilings) tiling.accumulate(first, last, sum, count);
+    for (int v = first; v < last; ++v)
+      for (int u = 0; u < surface.cols; ++u)
+        if (count(v - first, u) > 0) {
+          surface(v, u) = float(sum(v - first, u) / count(v - first, u));
+          known(v, u) = 255;
+        } else if (valid(v, u)) {
+          // Cloth pixel in no fitted patch (a sliver of cloth): keep the measurement.
+          surface(v, u) = height_mm(v, u);
+          known(v, u) = 255;
+        }
+  }
   fill_from_nearest(surface, known);
   return surface;
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
 #include <opencv2/imgproc.hpp>
 
 #include "geometry_internal.h"
@@ -125,24 +126,6 @@ ScratchImages& scratch_images() {
   return scratch;
 }
 
-void gaussian_derivatives(const cv::Mat1f& surface_mm, double sigma_px, int radius_px,
-                          double mm_per_px, Derivatives& d) {
-  const GaussianKernels k = gaussian_kernels(sigma_px, radius_px);
-  // Float kernels with the metric scale folded in: one pass per derivative, no conversions.
-  const auto filter = [&](const cv::Mat1d& kx, const cv::Mat1d& ky, double scale, cv::Mat1f& out) {
-    cv::Mat1f kx_f, ky_f;
-    kx.convertTo(kx_f, CV_32F, scale);
-    ky.convertTo(ky_f, CV_32F);
-    cv::sepFilter2D(surface_mm, out, CV_32F, kx_f, ky_f, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
-  };
-  const double s1 = 1.0 / mm_per_px, s2 = s1 * s1;
-  filter(k.first, k.smooth, s1, d.hx);
-  filter(k.smooth, k.first, s1, d.hy);
-  filter(k.second, k.smooth, s2, d.hxx);
-  filter(k.smooth, k.second, s2, d.hyy);
-  filter(k.first, k.first, s2, d.hxy);
-}
-
 namespace {
 
 /// κa, κb and the image-plane direction of κa at one pixel (see principal_curvatures()).
@@ -176,29 +159,70 @@ PixelCurvature curvature_at(const Derivatives& d, int v, int u) {
   return {float(ka), float(kb), direction};
 }
 
+/// Calls visit(first, d) for consecutive bands of `band_rows` rows of `surface_mm` (the last
+/// one shorter), d holding the Gaussian derivatives (σ, radius in px) of rows
+/// [first, first + d.hx.rows) over this thread's scratch buffer. Each band is filtered as a
+/// region of the whole image: OpenCV's filters read the rows around a region from the image it
+/// lies in and replicate only beyond that image's own border, so a band holds exactly the rows
+/// of a filter over the whole image, whatever its height.
+template <class Visit>
+void for_each_derivative_band(const cv::Mat1f& surface_mm, double sigma_px, int radius_px, double mm_per_px,
+                              int band_rows, Visit&& visit) {
+  if (band_rows < 1) throw std::invalid_argument("derivative bands need at least one row");
+  const GaussianKernels k = gaussian_kernels(sigma_px, radius_px);
+  // Float kernels with the metric scale folded in: one pass per derivative, no conversions.
+  const double s1 = 1.0 / mm_per_px, s2 = s1 * s1;
+  const auto as_float = [](const cv::Mat1d& kernel, double scale) {
+    cv::Mat1f out;
+    kernel.convertTo(out, CV_32F, scale);
+    return out;
+  };
+  const cv::Mat1f first_u = as_float(k.first, s1), smooth = as_float(k.smooth, 1.0), first_v = as_float(k.first, 1.0);
+  const cv::Mat1f second_u = as_float(k.second, s2), smooth_u2 = as_float(k.smooth, s2), first_u2 = as_float(k.first, s2);
+  const cv::Mat1f smooth_u1 = as_float(k.smooth, s1), second_v = as_float(k.second, 1.0);
+  const auto filter = [](const cv::Mat1f& band, const cv::Mat1f& along_u, const cv::Mat1f& along_v, cv::Mat1f& out) {
+    cv::sepFilter2D(band, out, CV_32F, along_u, along_v, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  };
+  for (int first = 0; first < surface_mm.rows; first += band_rows) {
+    const cv::Mat1f band = surface_mm.rowRange(first, std::min(surface_mm.rows, first + band_rows));
+    Derivatives& d = scratch_images().derivatives(band.size());
+    filter(band, first_u, smooth, d.hx);
+    filter(band, smooth_u1, first_v, d.hy);
+    filter(band, second_u, smooth, d.hxx);
+    filter(band, smooth_u2, second_v, d.hyy);
+    filter(band, first_u2, first_v, d.hxy);
+    visit(first, d);
+  }
+}
+
 }  // namespace
 
-void principal_curvatures(const Derivatives& d, const cv::Mat1b& mask, Curvatures& c) {
+void principal_curvatures(const cv::Mat1f& surface_mm, const cv::Mat1b& mask, double sigma_px, int radius_px,
+                          double mm_per_px, Curvatures& c, int band_rows) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   c.kappa_a.create(mask.size());
   c.kappa_b.create(mask.size());
   c.direction_a.create(mask.size());
-  for (int v = 0; v < mask.rows; ++v)
-    for (int u = 0; u < mask.cols; ++u) {
-      if (!mask(v, u)) {
-        c.kappa_a(v, u) = c.kappa_b(v, u) = nan;
-        c.direction_a(v, u) = cv::Vec2f(0, 0);
-        continue;
+  for_each_derivative_band(surface_mm, sigma_px, radius_px, mm_per_px, band_rows, [&](int first, const Derivatives& d) {
+    for (int row = 0; row < d.hx.rows; ++row) {
+      const int v = first + row;
+      for (int u = 0; u < mask.cols; ++u) {
+        if (!mask(v, u)) {
+          c.kappa_a(v, u) = c.kappa_b(v, u) = nan;
+          c.direction_a(v, u) = cv::Vec2f(0, 0);
+          continue;
+        }
+        const PixelCurvature k = curvature_at(d, row, u);
+        c.kappa_a(v, u) = k.kappa_a;
+        c.kappa_b(v, u) = k.kappa_b;
+        c.direction_a(v, u) = k.direction_a;
       }
-      const PixelCurvature k = curvature_at(d, v, u);
-      c.kappa_a(v, u) = k.kappa_a;
-      c.kappa_b(v, u) = k.kappa_b;
-      c.direction_a(v, u) = k.direction_a;
     }
+  });
 }
 
 cv::Mat1b detect_ridges(const cv::Mat1f& surface_everywhere_mm, const cv::Mat1b& mask,
-                        double mm_per_px, const GeometryParams& params) {
+                        double mm_per_px, const GeometryParams& params, int band_rows) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   thread_local cv::Mat1f base;
   const int base_radius = std::max(1, int(std::ceil(3.0 * params.pyramid_sigma0_px)));
@@ -209,11 +233,14 @@ cv::Mat1b detect_ridges(const cv::Mat1f& surface_everywhere_mm, const cv::Mat1b&
     surface_everywhere_mm.copyTo(base);
   cv::Mat1b ridges(mask.size(), uchar(0));
   const int radius0 = params.derivative_kernel_px / 2;
-  // Scratch buffers shared by the levels and kept per thread between calls (see
-  // ScratchImages). Of the curvatures only κa is kept as an image (its neighbours are
-  // compared below); the direction is needed at the pixels above the threshold alone.
-  Derivatives& derivatives = scratch_images().derivatives(mask.size());
+  // Of the curvatures only κa is kept as an image (its neighbours are compared below); the
+  // direction is needed at the pixels above the threshold alone, kept with them.
   thread_local cv::Mat1f kappa_a;
+  struct Candidate {
+    cv::Point pixel;
+    cv::Vec2f direction;  // of κa
+  };
+  std::vector<Candidate> candidates;
   for (int level = 0; level < params.pyramid_levels; ++level) {
     // Level i of the pyramid, realised at full resolution: the derivative scale grows by the
     // ratio per level (the same scales as subsampling by 1.5, without losing ridge position).
@@ -221,23 +248,31 @@ cv::Mat1b detect_ridges(const cv::Mat1f& surface_everywhere_mm, const cv::Mat1b&
     const double sigma = params.derivative_sigma_px * scale;
     const int radius = std::max(radius0, int(std::ceil(radius0 * scale - 1e-9)));
     const double threshold = params.ridge_threshold_per_mm[level];
-    gaussian_derivatives(base, sigma, radius, mm_per_px, derivatives);
     kappa_a.create(mask.size());
-    for (int v = 0; v < mask.rows; ++v)
-      for (int u = 0; u < mask.cols; ++u)
-        kappa_a(v, u) = mask(v, u) ? curvature_at(derivatives, v, u).kappa_a : nan;
-    for (int v = 0; v < mask.rows; ++v)
-      for (int u = 0; u < mask.cols; ++u) {
-        if (!mask(v, u)) continue;
-        const float k = kappa_a(v, u);
-        if (!(k > threshold)) continue;
-        // A ridge point: κa is a local maximum across the ridge, i.e. along its own direction.
-        const cv::Vec2f dir = curvature_at(derivatives, v, u).direction_a;
-        const double ahead = bilinear(kappa_a, u + dir[0], v + dir[1]);
-        const double behind = bilinear(kappa_a, u - dir[0], v - dir[1]);
-        if (!(k >= ahead && k >= behind)) continue;  // NaN neighbours (off cloth) never pass
-        ridges(v, u) = 255;
+    candidates.clear();
+    for_each_derivative_band(base, sigma, radius, mm_per_px, band_rows, [&](int first, const Derivatives& d) {
+      for (int row = 0; row < d.hx.rows; ++row) {
+        const int v = first + row;
+        for (int u = 0; u < mask.cols; ++u) {
+          if (!mask(v, u)) {
+            kappa_a(v, u) = nan;
+            continue;
+          }
+          const PixelCurvature k = curvature_at(d, row, u);
+          kappa_a(v, u) = k.kappa_a;
+          if (k.kappa_a > threshold) candidates.push_back({{u, v}, k.direction_a});
+        }
       }
+    });
+    for (const Candidate& c : candidates) {
+      // A ridge point: κa is a local maximum across the ridge, i.e. along its own direction.
+      const int u = c.pixel.x, v = c.pixel.y;
+      const float k = kappa_a(v, u);
+      const double ahead = bilinear(kappa_a, u + c.direction[0], v + c.direction[1]);
+      const double behind = bilinear(kappa_a, u - c.direction[0], v - c.direction[1]);
+      if (!(k >= ahead && k >= behind)) continue;  // NaN neighbours (off cloth) never pass
+      ridges(v, u) = 255;
+    }
   }
   return ridges;
 }

@@ -61,7 +61,8 @@ void SpatialHash::build(const std::vector<Eigen::AlignedBox3d>& boxes, double ce
   inverse_cell_ = 1.0 / cell_size;
   max_box_cells_ = max_box_cells;
   box_count_ = int(boxes.size());
-  const double limit = 4096.0 * double(std::max<std::size_t>(boxes.size(), 1));
+  // Entries are counted in 32 bits: at most 4096 cells per box on average, and never 2³² in all.
+  const double limit = std::min(4096.0 * double(std::max<std::size_t>(boxes.size(), 1)), double(kMaxEntries));
   double spanned = 0, entries = 0;
   oversized_.clear();
   for (std::size_t k = 0; k < boxes.size(); ++k) {
@@ -77,15 +78,21 @@ void SpatialHash::build(const std::vector<Eigen::AlignedBox3d>& boxes, double ce
   }
   bucket_count_ = 1;
   while (double(bucket_count_) < 2 * entries) bucket_count_ *= 2;
+  // Counting sort: bucket_start_[b + 1] counts bucket b's entries, then becomes where it ends;
+  // the boxes are placed last to first, each bucket filled from its end, so a bucket's ids ascend
+  // and bucket_start_[b] ends where bucket b starts.
   bucket_start_.assign(bucket_count_ + 1, 0);
   auto in_cells = [&](const Eigen::AlignedBox3d& box) { return cell_count(box) <= max_box_cells; };
   for (const Eigen::AlignedBox3d& box : boxes)
     if (in_cells(box)) for_each_bucket(box, [&](std::size_t b) { ++bucket_start_[b + 1]; });
   for (std::size_t b = 0; b < bucket_count_; ++b) bucket_start_[b + 1] += bucket_start_[b];
   entries_.resize(std::size_t(entries));
-  bucket_fill_.assign(bucket_start_.begin(), bucket_start_.end() - 1);
-  for (std::size_t k = 0; k < boxes.size(); ++k)
-    if (in_cells(boxes[k])) for_each_bucket(boxes[k], [&](std::size_t b) { entries_[bucket_fill_[b]++] = int(k); });
+  for (std::size_t k = boxes.size(); k-- > 0;)
+    if (in_cells(boxes[k]))
+      for_each_bucket(boxes[k], [&](std::size_t b) { entries_[--bucket_start_[b + 1]] = int(k); });
+  // Each bucket_start_[b + 1] is now bucket b's start; shift them down by one.
+  for (std::size_t b = 0; b < bucket_count_; ++b) bucket_start_[b] = bucket_start_[b + 1];
+  bucket_start_[bucket_count_] = std::uint32_t(entries_.size());
 }
 
 }  // namespace clothloop::sim_detail

@@ -59,8 +59,8 @@ class SpatialHash {
 
   /// Buckets `boxes` (box k has id k). The caller keeps the coordinates far enough inside the
   /// range of a long (ContactLayer::check_cell_range). SimulationError if the boxes span more
-  /// than 4096 cells per box on average: only a blown-up cloth does, and it would otherwise
-  /// allocate without bound.
+  /// than 4096 cells per box on average, or 2³² − 1 cells in all: only a blown-up cloth does,
+  /// and it would otherwise allocate without bound.
   void build(const std::vector<Eigen::AlignedBox3d>& boxes) { build(boxes, 1.0 / inverse_cell_, kNoLimit); }
 
   /// The same with cells of `cell_size` (m), and every box spanning more than `max_box_cells`
@@ -102,6 +102,7 @@ class SpatialHash {
 
  private:
   static constexpr double kNoLimit = std::numeric_limits<double>::infinity();
+  static constexpr std::uint32_t kMaxEntries = std::numeric_limits<std::uint32_t>::max();
 
   long cell(double v) const { return long(std::floor(v * inverse_cell_)); }
   /// Cells `box` spans, in double: the product of three spans may exceed any integer.
@@ -126,8 +127,8 @@ class SpatialHash {
   double max_box_cells_ = kNoLimit;
   int box_count_ = 0;
   std::size_t bucket_count_ = 1;
-  std::vector<std::size_t> bucket_start_{0, 0}, bucket_fill_;
-  std::vector<int> entries_;    // box ids, bucket by bucket
+  std::vector<std::uint32_t> bucket_start_{0, 0};  // bucket b's entries: [start[b], start[b + 1])
+  std::vector<int> entries_;                       // box ids, bucket by bucket, ascending in each
   std::vector<int> oversized_;  // ids of the boxes kept out of the cells
 };
 

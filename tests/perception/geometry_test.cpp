@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <iostream>
 #include <numbers>
@@ -13,6 +14,7 @@
 #include "clothloop/core/errors.h"
 #include "clothloop/perception/geometry.h"
 #include "clothloop/perception/height_map.h"
+#include "geometry_internal.h"  // perception/src: the stages that work in bands of rows
 
 namespace clothloop {
 namespace {
@@ -208,6 +210,47 @@ TEST(GeometryBSpline, RemovesWhiteNoise) {
 // At 1 mm/px (a camera at about 0.5 m) the 20 mm ridge spans 20 px and is resolved by the
 // 25-px patches; at 1.9 mm/px (the default camera at 1 m) it spans 10 px, the fit widens it
 // and only height, length, centre and direction keep their accuracy (docs/perception.md).
+// The fit's sums and the derivative filters work on bands of rows; a band that saw a row of
+// context too few or too many, or a patch counted in two bands, would change the values next
+// to the band edges. An off-centre cloth with holes and ridges across and along the bands.
+TEST(GeometryBands, EveryStageGivesTheSameBitsForAnyBandHeight) {
+  using namespace geometry_detail;
+  const auto ridges = [](double x, double y) {
+    return straight_ridge({30, 40}, {250, 160}, 9.0, 20.0)(x, y) + straight_ridge({60, 200}, {240, 30}, 6.0, 14.0)(x, y);
+  };
+  HeightMap map = analytic_map(170, 130, ridges);
+  map.mask.setTo(0);
+  cv::ellipse(map.mask, {90, 60}, {70, 52}, 20, 0, 360, cv::Scalar(255), cv::FILLED);
+  for (int k = 0; k < 60; ++k) map.height_mm(70 + k % 9, 40 + k / 9) = NAN;  // no reading
+  add_noise(map, 0.2, 7);
+  const GeometryParams params;
+  const cv::Mat1b valid = valid_pixels(map);
+  const auto same_bits = [](const cv::Mat& a, const cv::Mat& b) {
+    return a.size() == b.size() && a.type() == b.type() && a.isContinuous() && b.isContinuous() &&
+           std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
+  };
+  const int whole = 100000;
+  const cv::Mat1f surface = fit_surface_everywhere(map.height_mm, valid, params, whole);
+  Curvatures reference;
+  principal_curvatures(surface, map.mask, 1.6, 5, kMmPerPx, reference, whole);
+  const cv::Mat1b reference_ridges = detect_ridges(surface, map.mask, kMmPerPx, params, whole);
+  ASSERT_GT(cv::countNonZero(reference_ridges), 100);  // both ridges are found
+  for (const int band_rows : {1, 2, 24, 25, 26, kImageBandRows}) {
+    EXPECT_TRUE(same_bits(fit_surface_everywhere(map.height_mm, valid, params, band_rows), surface))
+        << "fit, bands of " << band_rows;
+    Curvatures c;
+    principal_curvatures(surface, map.mask, 1.6, 5, kMmPerPx, c, band_rows);
+    EXPECT_TRUE(same_bits(c.kappa_a, reference.kappa_a)) << "κa, bands of " << band_rows;
+    EXPECT_TRUE(same_bits(c.kappa_b, reference.kappa_b)) << "κb, bands of " << band_rows;
+    EXPECT_TRUE(same_bits(c.direction_a, reference.direction_a)) << "direction, bands of " << band_rows;
+    EXPECT_TRUE(same_bits(detect_ridges(surface, map.mask, kMmPerPx, params, band_rows), reference_ridges))
+        << "ridges, bands of " << band_rows;
+  }
+  Curvatures c;
+  EXPECT_THROW(fit_surface_everywhere(map.height_mm, valid, params, 0), std::invalid_argument);
+  EXPECT_THROW(principal_curvatures(surface, map.mask, 1.6, 5, kMmPerPx, c, 0), std::invalid_argument);
+}
+
 TEST(GeometryWrinkles, StraightRidgeIsOneMeasuredWrinkle) {
   for (const double mm_per_px : {1.0, kMmPerPx}) {
     SCOPED_TRACE(mm_per_px);
