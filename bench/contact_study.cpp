@@ -194,8 +194,10 @@ int pull_and_settle(int argc, char** argv) {
       std::printf("  edge stretch solve: %ld steps, %ld solves of %.0f steps\n", layer->stretch_stats().steps,
                   layer->stretch_stats().iterations, sim->time() / sim->timestep());
       const sim_detail::GuardStats& guard = layer->guard_stats();
-      std::printf("  guard: %ld broad phases in %ld steps, %ld vertex-face + %ld edge-edge pairs per broad phase\n",
-                  guard.broad_phases, guard.steps, guard.vertex_face_pairs / std::max(1L, guard.broad_phases),
+      std::printf("  guard: %ld broad phases and %ld partial updates in %ld steps, %ld vertex-face + %ld edge-edge "
+                  "pairs per broad phase\n",
+                  guard.broad_phases, guard.partial_updates, guard.steps,
+                  guard.vertex_face_pairs / std::max(1L, guard.broad_phases),
                   guard.edge_edge_pairs / std::max(1L, guard.broad_phases));
       const sim_detail::SelfContactStats& self = layer->self_contact_stats();
       std::printf("  passes: %ld broad phases in %ld steps, %.0f pairs kept and %.0f taken per step\n",

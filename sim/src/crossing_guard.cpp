@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <map>
 
 #include "clothloop/core/cloth_mesh.h"
@@ -21,6 +22,17 @@ Motion motion(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_sta
   return {x_start[size_t(node)], x[size_t(node)]};
 }
 
+/// The kept pairs without those `dirty` names, merged with the `found` ones (any order): one
+/// list in ascending order again, `merged` the scratch it is built in.
+template <class Pair, class Dirty>
+void replace_pairs(std::vector<Pair>& kept, std::vector<Pair>& found, std::vector<Pair>& merged, Dirty&& dirty) {
+  std::erase_if(kept, dirty);
+  std::sort(found.begin(), found.end());
+  merged.clear();
+  std::merge(kept.begin(), kept.end(), found.begin(), found.end(), std::back_inserter(merged));
+  kept.swap(merged);
+}
+
 }  // namespace
 
 CrossingGuard::CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_size, double tolerance,
@@ -31,7 +43,8 @@ CrossingGuard::CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_
       friction_(friction),
       cell_size_(cell_size),
       face_hash_(cell_size),
-      edge_hash_(cell_size) {
+      edge_hash_(cell_size),
+      node_hash_(cell_size) {
   std::map<std::array<int, 2>, int> edge_index;  // ordered: edge numbering is deterministic
   for (const auto& f : faces_) {
     for (int k = 0; k < 3; ++k) {
@@ -40,6 +53,14 @@ CrossingGuard::CrossingGuard(std::vector<std::array<int, 3>> faces, double cell_
       if (edge_index.emplace(key, int(edges_.size())).second) edges_.push_back(key);
     }
   }
+  int nodes = 0;
+  for (const auto& f : faces_) nodes = std::max({nodes, f[0] + 1, f[1] + 1, f[2] + 1});
+  node_faces_.resize(size_t(nodes));
+  node_edges_.resize(size_t(nodes));
+  for (size_t f = 0; f < faces_.size(); ++f)
+    for (int k : faces_[f]) node_faces_[size_t(k)].push_back(int(f));
+  for (size_t e = 0; e < edges_.size(); ++e)
+    for (int k : edges_[e]) node_edges_[size_t(k)].push_back(int(e));
 }
 
 // Nodes of triangles that intersect at the start of the step: crossings among them are old
@@ -72,8 +93,20 @@ void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::v
   extents_.assign(references_.margin.begin(), references_.margin.end());
   const double node_box = 2 * (median(extents_) + tolerance_);
   const double face_cell = std::max(cell_size_, std::sqrt(node_box * median_extent(face_boxes_)));
-  face_hash_.build(face_boxes_, face_cell, kMaxBoxCells);
-  edge_hash_.build(edge_boxes_, std::max(cell_size_, median_extent(edge_boxes_)), kMaxBoxCells);
+  face_cell_ = face_cell;
+  edge_cell_ = std::max(cell_size_, median_extent(edge_boxes_));
+  face_hash_.build(face_boxes_, face_cell_, kMaxBoxCells);
+  edge_hash_.build(edge_boxes_, edge_cell_, kMaxBoxCells);
+  if (partial_updates_) {
+    // For the partial updates: the faces' queries meet the nodes' boxes in cells of the same √(q b).
+    node_boxes_.resize(x.size());
+    for (size_t i = 0; i < x.size(); ++i) node_boxes_[i] = box_of(std::array<int, 1>{int(i)});
+    node_cell_ = face_cell_;
+    node_hash_.build(node_boxes_, node_cell_, kMaxBoxCells);
+    changed_nodes_.reset(x.size());
+    changed_faces_.reset(faces_.size());
+    changed_edges_.reset(edges_.size());
+  }
   ++stats_.broad_phases;
   find_vertex_faces();
   find_edge_edges();
@@ -269,8 +302,108 @@ void CrossingGuard::apply_friction(const Impact& hit, const std::array<int, 4>& 
 // changed node: a pair none of whose nodes changed since it was last looked at (while it was
 // among the candidates, if it touched) cannot have started to cross. So when the broad phase
 // runs changes nothing.
+//
+// Or only for the nodes that left their margins: the boxes of their faces and edges change, so
+// their pairs are found again and the others kept. The pairs are then exactly those a whole
+// broad phase around these references finds (the sets are defined by the boxes alone), in the
+// same order. Once many nodes have changed since the last whole phase, a whole one is cheaper.
 void CrossingGuard::update_candidates(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start) {
-  if (!references_.cover(x_start, x, frame_)) find_candidates(x, x_start);
+  if (!partial_updates_) {
+    if (!references_.cover(x_start, x, frame_)) find_candidates(x, x_start);
+    return;
+  }
+  if (!references_.uncovered(x_start, x, frame_, escaped_) ||
+      (!escaped_.empty() && (changed_nodes_.ids.size() + escaped_.size()) * kWholePhaseShare > x.size())) {
+    find_candidates(x, x_start);
+    return;
+  }
+  if (!escaped_.empty()) update_pairs_of(escaped_, x, x_start);
+}
+
+void CrossingGuard::update_pairs_of(const std::vector<int>& escaped, const std::vector<Vector3d>& x,
+                                    const std::vector<Vector3d>& x_start) {
+  ++stats_.partial_updates;
+  dirty_node_.assign(x.size(), 0);
+  dirty_face_.assign(faces_.size(), 0);
+  dirty_edge_.assign(edges_.size(), 0);
+  dirty_faces_.clear();
+  dirty_edges_.clear();
+  for (int i : escaped) {
+    references_.retake(i, x_start, x, frame_, minimum_margin_);
+    dirty_node_[size_t(i)] = 1;
+    if (size_t(i) >= node_faces_.size()) continue;  // a node of no face
+    for (int f : node_faces_[size_t(i)])
+      if (!dirty_face_[size_t(f)]) dirty_face_[size_t(f)] = 1, dirty_faces_.push_back(f);
+    for (int e : node_edges_[size_t(i)])
+      if (!dirty_edge_[size_t(e)]) dirty_edge_[size_t(e)] = 1, dirty_edges_.push_back(e);
+  }
+  std::sort(dirty_faces_.begin(), dirty_faces_.end());
+  std::sort(dirty_edges_.begin(), dirty_edges_.end());
+  for (int i : escaped) changed_nodes_.set(i, node_boxes_[size_t(i)] = box_of(std::array<int, 1>{i}));
+  for (int f : dirty_faces_) changed_faces_.set(f, face_boxes_[size_t(f)] = box_of(faces_[size_t(f)]));
+  for (int e : dirty_edges_) changed_edges_.set(e, edge_boxes_[size_t(e)] = box_of(edges_[size_t(e)]));
+  changed_nodes_.hash.build(changed_nodes_.boxes, node_cell_, kMaxBoxCells);
+  changed_faces_.hash.build(changed_faces_.boxes, face_cell_, kMaxBoxCells);
+  changed_edges_.hash.build(changed_edges_.boxes, edge_cell_, kMaxBoxCells);
+  seen_.resize(std::max({x.size(), faces_.size(), edges_.size()}), 0);
+  find_vertex_faces_of(escaped, dirty_faces_);
+  find_edge_edges_of(dirty_edges_);
+}
+
+// The kept pairs without a dirty node or face, merged with those of the dirty ones: (dirty
+// node, any face), then (clean node, dirty face). A box that changed since the last whole phase
+// is met through the changed boxes' hash, the others through the whole phase's.
+void CrossingGuard::find_vertex_faces_of(const std::vector<int>& dirty_nodes, const std::vector<int>& dirty_faces) {
+  new_vertex_faces_.clear();
+  for (int i : dirty_nodes) {
+    const Eigen::AlignedBox3d& box = node_boxes_[size_t(i)];
+    const long stamp = ++query_stamp_;
+    const auto consider = [&](int f) {
+      if (seen_[size_t(f)] == stamp) return;
+      seen_[size_t(f)] = stamp;
+      const auto& face = faces_[size_t(f)];
+      if (face[0] == i || face[1] == i || face[2] == i) return;
+      if (face_boxes_[size_t(f)].intersects(box)) new_vertex_faces_.push_back({i, f});
+    };
+    changed_faces_.for_each_candidate(face_hash_, box, consider);
+  }
+  for (int f : dirty_faces) {
+    const Eigen::AlignedBox3d& box = face_boxes_[size_t(f)];
+    const auto& face = faces_[size_t(f)];
+    const long stamp = ++query_stamp_;
+    const auto consider = [&](int i) {
+      if (dirty_node_[size_t(i)] || seen_[size_t(i)] == stamp) return;  // a dirty node found its faces above
+      seen_[size_t(i)] = stamp;
+      if (face[0] == i || face[1] == i || face[2] == i) return;
+      if (box.intersects(node_boxes_[size_t(i)])) new_vertex_faces_.push_back({i, f});
+    };
+    changed_nodes_.for_each_candidate(node_hash_, box, consider);
+  }
+  replace_pairs(vertex_faces_, new_vertex_faces_, merged_vertex_faces_,
+                [&](const VertexFace& p) { return dirty_node_[size_t(p.node)] || dirty_face_[size_t(p.face)]; });
+}
+
+// The same for the edges: the kept pairs without a dirty edge, merged with the dirty edges'
+// pairs (a pair of two dirty edges found from the lower one).
+void CrossingGuard::find_edge_edges_of(const std::vector<int>& dirty_edges) {
+  new_edge_edges_.clear();
+  for (int e : dirty_edges) {
+    const int a = edges_[size_t(e)][0];
+    const int b = edges_[size_t(e)][1];
+    const Eigen::AlignedBox3d& box = edge_boxes_[size_t(e)];
+    const long stamp = ++query_stamp_;
+    const auto consider = [&](int other) {
+      if (other == e || seen_[size_t(other)] == stamp) return;
+      seen_[size_t(other)] = stamp;
+      if (dirty_edge_[size_t(other)] && other < e) return;  // found from the lower one
+      const auto [c, d] = edges_[size_t(other)];
+      if (c == a || c == b || d == a || d == b) return;
+      if (edge_boxes_[size_t(other)].intersects(box)) new_edge_edges_.push_back({std::min(e, other), std::max(e, other)});
+    };
+    changed_edges_.for_each_candidate(edge_hash_, box, consider);
+  }
+  replace_pairs(edge_edges_, new_edge_edges_, merged_edge_edges_,
+                [&](const EdgeEdge& p) { return dirty_edge_[size_t(p.edge)] || dirty_edge_[size_t(p.other)]; });
 }
 
 // Rounds over the candidate pairs, each pair looked at only if one of its nodes changed in the

@@ -48,6 +48,7 @@ struct GuardStats {
   long frozen_nodes = 0;      ///< node-steps whose motion was taken back
   long unresolved_pairs = 0;  ///< crossings left because every node of the pair was held
   long broad_phases = 0;        ///< times the broad phase ran (its pairs are kept across steps)
+  long partial_updates = 0;     ///< times only the pairs of the nodes that left their margins were found again
   long vertex_face_pairs = 0;   ///< pairs found, summed over the broad phases
   long edge_edge_pairs = 0;  ///< edge–edge pairs found, summed over the broad phases
   long vertex_face_crossings = 0;  ///< crossing (or touching) pairs met, vertex–face
@@ -68,6 +69,14 @@ class CrossingGuard {
   /// touch is passed over.
   void set_minimum_margin(double margin) {
     minimum_margin_ = margin;
+    references_.clear();
+  }
+
+  /// Whether the pairs of the nodes that left their margins may be found again alone (the
+  /// default), instead of every pair. The same pairs either way, so the same corrections; off,
+  /// for tests and measurements, every broad phase is a whole one.
+  void set_partial_updates(bool on) {
+    partial_updates_ = on;
     references_.clear();
   }
 
@@ -95,6 +104,10 @@ class CrossingGuard {
   /// Smallest growth of the broad phase's boxes beyond the tolerance (m): a settling cloth then
   /// keeps its pairs for many steps.
   static constexpr double kMinimumMargin = 0.001;
+  /// A whole broad phase instead of a partial update once more than 1/kWholePhaseShare of the
+  /// nodes have left their margins since the last whole one (their hash entries are stale and
+  /// their boxes are searched one by one).
+  static constexpr int kWholePhaseShare = 8;
   /// Boxes spanning more cells than this are visited by every query instead of being bucketed
   /// (spatial_hash.h): with cells of the median box, only the few fastest nodes' boxes.
   static constexpr double kMaxBoxCells = 64;
@@ -128,6 +141,10 @@ class CrossingGuard {
   std::array<int, 4> nodes(const VertexFace& pair) const;
   std::array<int, 4> nodes(const EdgeEdge& pair) const;
   void update_candidates(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start);
+  void update_pairs_of(const std::vector<int>& escaped, const std::vector<Eigen::Vector3d>& x,
+                       const std::vector<Eigen::Vector3d>& x_start);
+  void find_edge_edges_of(const std::vector<int>& dirty_edges);
+  void find_vertex_faces_of(const std::vector<int>& dirty_nodes, const std::vector<int>& dirty_faces);
   template <class Visit>
   void for_each_crossing(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& x_start,
                          Visit&& visit);
@@ -171,6 +188,54 @@ class CrossingGuard {
   ChunkOutputs<VertexFace> vertex_face_chunks_;
   ChunkOutputs<EdgeEdge> edge_edge_chunks_;
   long broad_phase_loops_ = 0;
+
+  // Partial updates (update_pairs_of): which faces and edges each node belongs to; the nodes'
+  // boxes and a hash of them (for the faces' queries); the cells of the last whole broad phase.
+  bool partial_updates_ = true;
+  std::vector<std::vector<int>> node_faces_, node_edges_;
+  std::vector<Eigen::AlignedBox3d> node_boxes_;
+  SpatialHash node_hash_;
+  double node_cell_ = 0, face_cell_ = 0, edge_cell_ = 0;  // m
+  /// Boxes that changed since the last whole broad phase: their entries in the whole phase's
+  /// hash are stale, so they are searched in a hash of their own, rebuilt at every update.
+  struct ChangedBoxes {
+    std::vector<int> slot;  // per id: its index in ids, or −1
+    std::vector<int> ids;
+    std::vector<Eigen::AlignedBox3d> boxes;
+    SpatialHash hash{1.0};
+    void reset(std::size_t count) {
+      slot.assign(count, -1);
+      ids.clear();
+      boxes.clear();
+    }
+    bool changed(int id) const { return slot[std::size_t(id)] >= 0; }
+    /// Calls visit(id) for every box of `whole` (the last whole phase's hash of all of them)
+    /// sharing a bucket with `box`, with its changed boxes taken from this hash instead.
+    template <class Visit>
+    void for_each_candidate(const SpatialHash& whole, const Eigen::AlignedBox3d& box, Visit&& visit) const {
+      whole.for_each_candidate(box, [&](int id) {
+        if (!changed(id)) visit(id);
+      });
+      hash.for_each_candidate(box, [&](int k) { visit(ids[std::size_t(k)]); });
+    }
+    void set(int id, const Eigen::AlignedBox3d& box) {
+      int& k = slot[std::size_t(id)];
+      if (k < 0) {
+        k = int(ids.size());
+        ids.push_back(id);
+        boxes.push_back(box);
+      } else {
+        boxes[std::size_t(k)] = box;
+      }
+    }
+  };
+  ChangedBoxes changed_nodes_, changed_faces_, changed_edges_;
+  std::vector<char> dirty_node_, dirty_face_, dirty_edge_;  // this update's
+  std::vector<int> escaped_, dirty_faces_, dirty_edges_;
+  std::vector<long> seen_;  // per id: the last query that met it (stamps unique across kinds)
+  long query_stamp_ = 0;
+  std::vector<VertexFace> new_vertex_faces_, merged_vertex_faces_;
+  std::vector<EdgeEdge> new_edge_edges_, merged_edge_edges_;
 };
 
 }  // namespace clothloop::sim_detail

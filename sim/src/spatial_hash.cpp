@@ -38,22 +38,42 @@ void KeptReferences::take(const std::vector<Eigen::Vector3d>& x_start, const std
                           const StepFrame& frame, double minimum_margin) {
   position.resize(x.size());
   margin.resize(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    position[i] = x[i] - frame.end;
-    margin[i] = std::max(minimum_margin, 2 * (position[i] - (x_start[i] - frame.start)).norm());
-  }
+  for (std::size_t i = 0; i < x.size(); ++i) retake(int(i), x_start, x, frame, minimum_margin);
   moving = frame.moving;
 }
+
+void KeptReferences::retake(int i, const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
+                            const StepFrame& frame, double minimum_margin) {
+  const auto k = std::size_t(i);
+  position[k] = x[k] - frame.end;
+  margin[k] = std::max(minimum_margin, 2 * (position[k] - (x_start[k] - frame.start)).norm());
+}
+
+namespace {
+
+bool covers(const KeptReferences& r, std::size_t i, const std::vector<Eigen::Vector3d>& x_start,
+            const std::vector<Eigen::Vector3d>& x, const StepFrame& frame) {
+  const double slack2 = r.margin[i] * r.margin[i];
+  return !((x[i] - frame.end - r.position[i]).squaredNorm() > slack2 ||
+           (x_start[i] - frame.start - r.position[i]).squaredNorm() > slack2);
+}
+
+}  // namespace
 
 bool KeptReferences::cover(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
                            const StepFrame& frame) const {
   if (position.size() != x.size() || moving != frame.moving) return false;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const double slack2 = margin[i] * margin[i];
-    if ((x[i] - frame.end - position[i]).squaredNorm() > slack2 ||
-        (x_start[i] - frame.start - position[i]).squaredNorm() > slack2)
-      return false;
-  }
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (!covers(*this, i, x_start, x, frame)) return false;
+  return true;
+}
+
+bool KeptReferences::uncovered(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
+                               const StepFrame& frame, std::vector<int>& out) const {
+  if (position.size() != x.size() || moving != frame.moving) return false;
+  out.clear();
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (!covers(*this, i, x_start, x, frame)) out.push_back(int(i));
   return true;
 }
 

@@ -49,6 +49,13 @@ struct KeptReferences {
   /// False also when none were taken, or the frame changed from the world's to a moving one.
   bool cover(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
              const StepFrame& frame) const;
+  /// The nodes that are not covered, ascending, in `out`; false (and `out` undefined) when none
+  /// were taken or the frame changed from the world's to a moving one (take them all again).
+  bool uncovered(const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
+                 const StepFrame& frame, std::vector<int>& out) const;
+  /// Takes node i's reference again, as take() does.
+  void retake(int i, const std::vector<Eigen::Vector3d>& x_start, const std::vector<Eigen::Vector3d>& x,
+              const StepFrame& frame, double minimum_margin);
   void clear() { position.clear(); }
 };
 

@@ -48,9 +48,10 @@ struct GuardRun {
 };
 
 /// The swarm moved step after step, the guard correcting every step's end positions.
-GuardRun guarded_swarm(const Swarm& s, double minimum_margin) {
+GuardRun guarded_swarm(const Swarm& s, double minimum_margin, bool partial_updates = true) {
   CrossingGuard guard(s.faces, 0.008, 1e-4, 5e-4);
   guard.set_minimum_margin(minimum_margin);
+  guard.set_partial_updates(partial_updates);
   const size_t n = s.x.size();
   const std::vector<double> inverse_mass(n, 1.0);
   const std::vector<char> on_table(n, 0);
@@ -75,6 +76,28 @@ TEST(BroadPhase, TheGuardsMarginsSetHowOftenItsPairsAreFoundNotWhereTheNodesEnd)
   EXPECT_GT(tight.stats.impacts, 100);
   EXPECT_EQ(loose.stats.impacts, tight.stats.impacts);
   for (size_t k = 0; k < s.x.size(); ++k) ASSERT_EQ(loose.x[k], tight.x[k]) << "node " << k;
+}
+
+// A few triangles move each step, the others rest: the guard finds again only the pairs of the
+// nodes that left their margins, and those must be the pairs a whole broad phase finds (a pair
+// missed changes where the corrections leave the nodes; one found twice, how often they run).
+TEST(BroadPhase, TheGuardsPartialUpdatesFindThePairsOfAWholeBroadPhase) {
+  Swarm s = swarm(8, 80, 0.005);
+  std::mt19937 random(11);
+  for (auto& motion : s.motions)
+    for (size_t triangle = 0; triangle < motion.size() / 3; ++triangle)
+      if (random() % 25 != 0)
+        for (size_t corner = 0; corner < 3; ++corner) motion[3 * triangle + corner].setZero();
+  const GuardRun whole = guarded_swarm(s, 0.001, false);
+  const GuardRun partial = guarded_swarm(s, 0.001, true);
+  EXPECT_EQ(whole.stats.partial_updates, 0);
+  EXPECT_GT(partial.stats.partial_updates, 30);
+  EXPECT_LT(partial.stats.broad_phases, whole.stats.broad_phases / 2);
+  EXPECT_GT(whole.stats.impacts, 30);
+  EXPECT_EQ(partial.stats.impacts, whole.stats.impacts);
+  EXPECT_EQ(partial.stats.vertex_face_crossings, whole.stats.vertex_face_crossings);
+  EXPECT_EQ(partial.stats.edge_edge_crossings, whole.stats.edge_edge_crossings);
+  for (size_t k = 0; k < s.x.size(); ++k) ASSERT_EQ(partial.x[k], whole.x[k]) << "node " << k;
 }
 
 struct LayerRun {
