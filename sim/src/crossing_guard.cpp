@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iterator>
 #include <map>
 
 #include "clothloop/core/cloth_mesh.h"
@@ -20,17 +19,6 @@ constexpr int kMaxRounds = 100;
 
 Motion motion(const std::vector<Vector3d>& x, const std::vector<Vector3d>& x_start, int node) {
   return {x_start[size_t(node)], x[size_t(node)]};
-}
-
-/// The kept pairs without those `dirty` names, merged with the `found` ones (any order): one
-/// list in ascending order again, `merged` the scratch it is built in.
-template <class Pair, class Dirty>
-void replace_pairs(std::vector<Pair>& kept, std::vector<Pair>& found, std::vector<Pair>& merged, Dirty&& dirty) {
-  std::erase_if(kept, dirty);
-  std::sort(found.begin(), found.end());
-  merged.clear();
-  std::merge(kept.begin(), kept.end(), found.begin(), found.end(), std::back_inserter(merged));
-  kept.swap(merged);
 }
 
 }  // namespace
@@ -345,7 +333,6 @@ void CrossingGuard::update_pairs_of(const std::vector<int>& escaped, const std::
   changed_nodes_.hash.build(changed_nodes_.boxes, node_cell_, kMaxBoxCells);
   changed_faces_.hash.build(changed_faces_.boxes, face_cell_, kMaxBoxCells);
   changed_edges_.hash.build(changed_edges_.boxes, edge_cell_, kMaxBoxCells);
-  seen_.resize(std::max({x.size(), faces_.size(), edges_.size()}), 0);
   find_vertex_faces_of(escaped, dirty_faces_);
   find_edge_edges_of(dirty_edges_);
 }
@@ -355,30 +342,9 @@ void CrossingGuard::update_pairs_of(const std::vector<int>& escaped, const std::
 // is met through the changed boxes' hash, the others through the whole phase's.
 void CrossingGuard::find_vertex_faces_of(const std::vector<int>& dirty_nodes, const std::vector<int>& dirty_faces) {
   new_vertex_faces_.clear();
-  for (int i : dirty_nodes) {
-    const Eigen::AlignedBox3d& box = node_boxes_[size_t(i)];
-    const long stamp = ++query_stamp_;
-    const auto consider = [&](int f) {
-      if (seen_[size_t(f)] == stamp) return;
-      seen_[size_t(f)] = stamp;
-      const auto& face = faces_[size_t(f)];
-      if (face[0] == i || face[1] == i || face[2] == i) return;
-      if (face_boxes_[size_t(f)].intersects(box)) new_vertex_faces_.push_back({i, f});
-    };
-    changed_faces_.for_each_candidate(face_hash_, box, consider);
-  }
-  for (int f : dirty_faces) {
-    const Eigen::AlignedBox3d& box = face_boxes_[size_t(f)];
-    const auto& face = faces_[size_t(f)];
-    const long stamp = ++query_stamp_;
-    const auto consider = [&](int i) {
-      if (dirty_node_[size_t(i)] || seen_[size_t(i)] == stamp) return;  // a dirty node found its faces above
-      seen_[size_t(i)] = stamp;
-      if (face[0] == i || face[1] == i || face[2] == i) return;
-      if (box.intersects(node_boxes_[size_t(i)])) new_vertex_faces_.push_back({i, f});
-    };
-    changed_nodes_.for_each_candidate(node_hash_, box, consider);
-  }
+  const NodeFaceBoxes boxes{faces_, node_boxes_, face_boxes_, node_hash_, face_hash_, changed_nodes_, changed_faces_};
+  find_dirty_node_face_pairs(boxes, dirty_nodes, dirty_node_, dirty_faces, marks_,
+                             [&](int node, int face) { new_vertex_faces_.push_back({node, face}); });
   replace_pairs(vertex_faces_, new_vertex_faces_, merged_vertex_faces_,
                 [&](const VertexFace& p) { return dirty_node_[size_t(p.node)] || dirty_face_[size_t(p.face)]; });
 }
@@ -391,10 +357,9 @@ void CrossingGuard::find_edge_edges_of(const std::vector<int>& dirty_edges) {
     const int a = edges_[size_t(e)][0];
     const int b = edges_[size_t(e)][1];
     const Eigen::AlignedBox3d& box = edge_boxes_[size_t(e)];
-    const long stamp = ++query_stamp_;
+    marks_.start(edges_.size());
     const auto consider = [&](int other) {
-      if (other == e || seen_[size_t(other)] == stamp) return;
-      seen_[size_t(other)] = stamp;
+      if (other == e || !marks_.first_meeting(other)) return;
       if (dirty_edge_[size_t(other)] && other < e) return;  // found from the lower one
       const auto [c, d] = edges_[size_t(other)];
       if (c == a || c == b || d == a || d == b) return;

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "continuous_collision.h"
+#include "kept_pairs.h"
 #include "parallel.h"
 #include "spatial_hash.h"
 
@@ -196,44 +197,11 @@ class CrossingGuard {
   std::vector<Eigen::AlignedBox3d> node_boxes_;
   SpatialHash node_hash_;
   double node_cell_ = 0, face_cell_ = 0, edge_cell_ = 0;  // m
-  /// Boxes that changed since the last whole broad phase: their entries in the whole phase's
-  /// hash are stale, so they are searched in a hash of their own, rebuilt at every update.
-  struct ChangedBoxes {
-    std::vector<int> slot;  // per id: its index in ids, or −1
-    std::vector<int> ids;
-    std::vector<Eigen::AlignedBox3d> boxes;
-    SpatialHash hash{1.0};
-    void reset(std::size_t count) {
-      slot.assign(count, -1);
-      ids.clear();
-      boxes.clear();
-    }
-    bool changed(int id) const { return slot[std::size_t(id)] >= 0; }
-    /// Calls visit(id) for every box of `whole` (the last whole phase's hash of all of them)
-    /// sharing a bucket with `box`, with its changed boxes taken from this hash instead.
-    template <class Visit>
-    void for_each_candidate(const SpatialHash& whole, const Eigen::AlignedBox3d& box, Visit&& visit) const {
-      whole.for_each_candidate(box, [&](int id) {
-        if (!changed(id)) visit(id);
-      });
-      hash.for_each_candidate(box, [&](int k) { visit(ids[std::size_t(k)]); });
-    }
-    void set(int id, const Eigen::AlignedBox3d& box) {
-      int& k = slot[std::size_t(id)];
-      if (k < 0) {
-        k = int(ids.size());
-        ids.push_back(id);
-        boxes.push_back(box);
-      } else {
-        boxes[std::size_t(k)] = box;
-      }
-    }
-  };
+  // The boxes that changed since the last whole broad phase (kept_pairs.h).
   ChangedBoxes changed_nodes_, changed_faces_, changed_edges_;
   std::vector<char> dirty_node_, dirty_face_, dirty_edge_;  // this update's
   std::vector<int> escaped_, dirty_faces_, dirty_edges_;
-  std::vector<long> seen_;  // per id: the last query that met it (stamps unique across kinds)
-  long query_stamp_ = 0;
+  QueryMarks marks_;
   std::vector<VertexFace> new_vertex_faces_, merged_vertex_faces_;
   std::vector<EdgeEdge> new_edge_edges_, merged_edge_edges_;
 };

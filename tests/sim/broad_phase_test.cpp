@@ -78,16 +78,26 @@ TEST(BroadPhase, TheGuardsMarginsSetHowOftenItsPairsAreFoundNotWhereTheNodesEnd)
   for (size_t k = 0; k < s.x.size(); ++k) ASSERT_EQ(loose.x[k], tight.x[k]) << "node " << k;
 }
 
+/// The swarm with about one triangle in 25 moving each step, the others at rest: triangles
+/// next to each other in the lattice (k and k + 1) move together, so moving ones meet too.
+Swarm few_moving(Swarm s) {
+  std::mt19937 random(11);
+  for (auto& motion : s.motions) {
+    std::vector<char> moves(motion.size() / 3, 0);
+    for (size_t triangle = 0; triangle + 1 < moves.size(); ++triangle)
+      if (random() % 50 == 0) moves[triangle] = moves[triangle + 1] = 1;
+    for (size_t triangle = 0; triangle < moves.size(); ++triangle)
+      if (!moves[triangle])
+        for (size_t corner = 0; corner < 3; ++corner) motion[3 * triangle + corner].setZero();
+  }
+  return s;
+}
+
 // A few triangles move each step, the others rest: the guard finds again only the pairs of the
 // nodes that left their margins, and those must be the pairs a whole broad phase finds (a pair
 // missed changes where the corrections leave the nodes; one found twice, how often they run).
 TEST(BroadPhase, TheGuardsPartialUpdatesFindThePairsOfAWholeBroadPhase) {
-  Swarm s = swarm(8, 80, 0.005);
-  std::mt19937 random(11);
-  for (auto& motion : s.motions)
-    for (size_t triangle = 0; triangle < motion.size() / 3; ++triangle)
-      if (random() % 25 != 0)
-        for (size_t corner = 0; corner < 3; ++corner) motion[3 * triangle + corner].setZero();
+  const Swarm s = few_moving(swarm(8, 80, 0.005));
   const GuardRun whole = guarded_swarm(s, 0.001, false);
   const GuardRun partial = guarded_swarm(s, 0.001, true);
   EXPECT_EQ(whole.stats.partial_updates, 0);
