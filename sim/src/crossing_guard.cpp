@@ -89,8 +89,7 @@ void CrossingGuard::find_candidates(const std::vector<Vector3d>& x, const std::v
     // For the partial updates: the faces' queries meet the nodes' boxes in cells of the same √(q b).
     node_boxes_.resize(x.size());
     for (size_t i = 0; i < x.size(); ++i) node_boxes_[i] = box_of(std::array<int, 1>{int(i)});
-    node_cell_ = face_cell_;
-    node_hash_.build(node_boxes_, node_cell_, kMaxBoxCells);
+    node_hash_.build(node_boxes_, face_cell_, kMaxBoxCells);
     changed_nodes_.reset(x.size());
     changed_faces_.reset(faces_.size());
     changed_edges_.reset(edges_.size());
@@ -330,7 +329,7 @@ void CrossingGuard::update_pairs_of(const std::vector<int>& escaped, const std::
   for (int i : escaped) changed_nodes_.set(i, node_boxes_[size_t(i)] = box_of(std::array<int, 1>{i}));
   for (int f : dirty_faces_) changed_faces_.set(f, face_boxes_[size_t(f)] = box_of(faces_[size_t(f)]));
   for (int e : dirty_edges_) changed_edges_.set(e, edge_boxes_[size_t(e)] = box_of(edges_[size_t(e)]));
-  changed_nodes_.hash.build(changed_nodes_.boxes, node_cell_, kMaxBoxCells);
+  changed_nodes_.hash.build(changed_nodes_.boxes, face_cell_, kMaxBoxCells);
   changed_faces_.hash.build(changed_faces_.boxes, face_cell_, kMaxBoxCells);
   changed_edges_.hash.build(changed_edges_.boxes, edge_cell_, kMaxBoxCells);
   find_vertex_faces_of(escaped, dirty_faces_);
@@ -342,9 +341,24 @@ void CrossingGuard::update_pairs_of(const std::vector<int>& escaped, const std::
 // is met through the changed boxes' hash, the others through the whole phase's.
 void CrossingGuard::find_vertex_faces_of(const std::vector<int>& dirty_nodes, const std::vector<int>& dirty_faces) {
   new_vertex_faces_.clear();
-  const NodeFaceBoxes boxes{faces_, node_boxes_, face_boxes_, node_hash_, face_hash_, changed_nodes_, changed_faces_};
-  find_dirty_node_face_pairs(boxes, dirty_nodes, dirty_node_, dirty_faces, marks_,
-                             [&](int node, int face) { new_vertex_faces_.push_back({node, face}); });
+  const auto is_vertex = [](int i, const std::array<int, 3>& face) { return face[0] == i || face[1] == i || face[2] == i; };
+  for (int i : dirty_nodes) {
+    const Eigen::AlignedBox3d& box = node_boxes_[size_t(i)];
+    marks_.start(faces_.size());
+    changed_faces_.for_each_candidate(face_hash_, box, [&](int f) {
+      if (!marks_.first_meeting(f) || is_vertex(i, faces_[size_t(f)])) return;
+      if (face_boxes_[size_t(f)].intersects(box)) new_vertex_faces_.push_back({i, f});
+    });
+  }
+  for (int f : dirty_faces) {
+    const Eigen::AlignedBox3d& box = face_boxes_[size_t(f)];
+    marks_.start(node_boxes_.size());
+    changed_nodes_.for_each_candidate(node_hash_, box, [&](int i) {
+      // a dirty node found its faces above
+      if (dirty_node_[size_t(i)] || !marks_.first_meeting(i) || is_vertex(i, faces_[size_t(f)])) return;
+      if (box.intersects(node_boxes_[size_t(i)])) new_vertex_faces_.push_back({i, f});
+    });
+  }
   replace_pairs(vertex_faces_, new_vertex_faces_, merged_vertex_faces_,
                 [&](const VertexFace& p) { return dirty_node_[size_t(p.node)] || dirty_face_[size_t(p.face)]; });
 }

@@ -196,7 +196,7 @@ class CrossingGuard {
   std::vector<std::vector<int>> node_faces_, node_edges_;
   std::vector<Eigen::AlignedBox3d> node_boxes_;
   SpatialHash node_hash_;
-  double node_cell_ = 0, face_cell_ = 0, edge_cell_ = 0;  // m
+  double face_cell_ = 0, edge_cell_ = 0;  // m; the nodes' hash has the faces' cells
   // The boxes that changed since the last whole broad phase (kept_pairs.h).
   ChangedBoxes changed_nodes_, changed_faces_, changed_edges_;
   std::vector<char> dirty_node_, dirty_face_, dirty_edge_;  // this update's

@@ -1,8 +1,8 @@
 // Partial updates of a broad phase kept across steps (the crossing guard's, crossing_guard.h):
 // when only some nodes leave their boxes, only their boxes and those of their faces and edges
-// are taken again, and only their pairs found again. The
-// result is exactly the pair list of a whole broad phase around the same boxes, in the same
-// order, so whatever reads the pairs in order does the same.
+// are taken again, and only their pairs found again. The result is exactly the pair list of a
+// whole broad phase around the same boxes, in the same order, so whatever reads the pairs in
+// order does the same.
 //
 // The whole phase's spatial hash still holds the boxes that changed since at their old places;
 // those are searched in a small hash of their own (ChangedBoxes), rebuilt at every update, and
@@ -11,7 +11,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <array>
 #include <cstddef>
 #include <iterator>
 #include <vector>
@@ -86,45 +85,6 @@ void replace_pairs(std::vector<Pair>& kept, std::vector<Pair>& found, std::vecto
   merged.clear();
   std::merge(kept.begin(), kept.end(), found.begin(), found.end(), std::back_inserter(merged));
   kept.swap(merged);
-}
-
-/// A node–face broad phase: the boxes, the last whole phase's hashes of them (the faces' for
-/// the nodes' queries, the nodes' for the faces'), and the boxes changed since.
-struct NodeFaceBoxes {
-  const std::vector<std::array<int, 3>>& faces;
-  const std::vector<Eigen::AlignedBox3d>& node_boxes;
-  const std::vector<Eigen::AlignedBox3d>& face_boxes;
-  const SpatialHash& node_hash;
-  const SpatialHash& face_hash;
-  const ChangedBoxes& changed_nodes;
-  const ChangedBoxes& changed_faces;
-};
-
-/// Calls found(node, face) once for every pair of overlapping boxes, the node not a vertex of
-/// the face, with a dirty node (`dirty_nodes`, also flagged in `dirty_node`) or a dirty face:
-/// first the dirty nodes' pairs, then the clean nodes' with the dirty faces.
-template <class Found>
-void find_dirty_node_face_pairs(const NodeFaceBoxes& b, const std::vector<int>& dirty_nodes,
-                                const std::vector<char>& dirty_node, const std::vector<int>& dirty_faces,
-                                QueryMarks& marks, Found&& found) {
-  const auto is_vertex = [](int i, const std::array<int, 3>& face) { return face[0] == i || face[1] == i || face[2] == i; };
-  for (int i : dirty_nodes) {
-    const Eigen::AlignedBox3d& box = b.node_boxes[std::size_t(i)];
-    marks.start(b.faces.size());
-    b.changed_faces.for_each_candidate(b.face_hash, box, [&](int f) {
-      if (!marks.first_meeting(f) || is_vertex(i, b.faces[std::size_t(f)])) return;
-      if (b.face_boxes[std::size_t(f)].intersects(box)) found(i, f);
-    });
-  }
-  for (int f : dirty_faces) {
-    const Eigen::AlignedBox3d& box = b.face_boxes[std::size_t(f)];
-    marks.start(b.node_boxes.size());
-    b.changed_nodes.for_each_candidate(b.node_hash, box, [&](int i) {
-      // a dirty node found its faces above
-      if (dirty_node[std::size_t(i)] || !marks.first_meeting(i) || is_vertex(i, b.faces[std::size_t(f)])) return;
-      if (box.intersects(b.node_boxes[std::size_t(i)])) found(i, f);
-    });
-  }
 }
 
 }  // namespace clothloop::sim_detail

@@ -98,21 +98,18 @@ void SpatialHash::build(const std::vector<Eigen::AlignedBox3d>& boxes, double ce
   }
   bucket_count_ = 1;
   while (double(bucket_count_) < 2 * entries) bucket_count_ *= 2;
-  // Counting sort: bucket_start_[b + 1] counts bucket b's entries, then becomes where it ends;
-  // the boxes are placed last to first, each bucket filled from its end, so a bucket's ids ascend
+  // Counting sort: bucket_start_[b] counts bucket b's entries, then becomes where it ends; the
+  // boxes are placed last to first, each bucket filled from its end, so a bucket's ids ascend
   // and bucket_start_[b] ends where bucket b starts.
   bucket_start_.assign(bucket_count_ + 1, 0);
   auto in_cells = [&](const Eigen::AlignedBox3d& box) { return cell_count(box) <= max_box_cells; };
   for (const Eigen::AlignedBox3d& box : boxes)
-    if (in_cells(box)) for_each_bucket(box, [&](std::size_t b) { ++bucket_start_[b + 1]; });
-  for (std::size_t b = 0; b < bucket_count_; ++b) bucket_start_[b + 1] += bucket_start_[b];
+    if (in_cells(box)) for_each_bucket(box, [&](std::size_t b) { ++bucket_start_[b]; });
+  for (std::size_t b = 1; b < bucket_count_; ++b) bucket_start_[b] += bucket_start_[b - 1];
+  bucket_start_[bucket_count_] = bucket_start_[bucket_count_ - 1];
   entries_.resize(std::size_t(entries));
   for (std::size_t k = boxes.size(); k-- > 0;)
-    if (in_cells(boxes[k]))
-      for_each_bucket(boxes[k], [&](std::size_t b) { entries_[--bucket_start_[b + 1]] = int(k); });
-  // Each bucket_start_[b + 1] is now bucket b's start; shift them down by one.
-  for (std::size_t b = 0; b < bucket_count_; ++b) bucket_start_[b] = bucket_start_[b + 1];
-  bucket_start_[bucket_count_] = std::uint32_t(entries_.size());
+    if (in_cells(boxes[k])) for_each_bucket(boxes[k], [&](std::size_t b) { entries_[--bucket_start_[b]] = int(k); });
 }
 
 }  // namespace clothloop::sim_detail
