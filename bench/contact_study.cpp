@@ -10,13 +10,15 @@
 //   contact_study fold STEPS [KEY=VALUE...]                the default cloth folded in half, settled
 //   contact_study drag STATE.ply GX GY DX DY [KEY=VALUE...] a planner drag (grasp at GX GY, moved by
 //                                                          DX DY, m), then settle(): guard counts step by step
-// keys: out=PATH (save the crumpled state), top=N (nodes listed), warmup=STEPS (stepped before
+// keys: out=PATH (save the crumpled state; for a state or a fold, the state at the window's end), top=N (nodes listed), warmup=STEPS (stepped before
 // the window, default 0), iters, friction (cloth–cloth μ), guard (0/1), dt, res (nodes a side),
 // size (m a side), tilt (table, degrees), lift_low (crumple lift, m), settle_max (s), shear (kLST of
 // Bullet's shear links instead of the implicit shear, e.g. 0.97), inelastic (0/1: ContactParams::inelastic_self_contact), sides (0/1:
 // ContactParams::sides_from_guard), guard_friction (0/1: ContactParams::guard_friction), stretch (iterations of the stretch solve after the passes,
 // ContactParams::contact_stretch_iterations), stretch_tol (its tolerance), trace=N (pull: every N
-// steps the kinetic energy and the fastest node); fabric keys S (N/m), G (N m), beta (s), and
+// steps the kinetic energy and the fastest node; a state: every N steps of the window the kinetic
+// energy, Σ m g z and the largest speed), table_mu (table friction), table_load (0/1:
+// ContactParams::table_load_without_links); fabric keys S (N/m), G (N m), beta (s), and
 // bend (kLST of Bullet's bending links), selfcol (0/1), massspring (0/1: the backend), slides (0/1:
 // ContactParams::table_support_slides).
 //
@@ -92,8 +94,10 @@ double kinetic_energy(const ClothState& s) {
   return energy;
 }
 
+constexpr double kGravity = 9.81;  // m/s², the default scene's
+
 /// Contact-layer switches of the study (applied to the simulator's layer); -1: the default.
-int g_inelastic = -1, g_sides = -1, g_node = -1, g_stretch = -1, g_guard_friction = -1, g_trace = 0, g_slides = -1;
+int g_table_load = -1, g_inelastic = -1, g_sides = -1, g_node = -1, g_stretch = -1, g_guard_friction = -1, g_trace = 0, g_slides = -1;
 double g_stretch_tolerance = 0.05;
 
 void configure_layer(ClothSimulator& sim) {
@@ -101,6 +105,7 @@ void configure_layer(ClothSimulator& sim) {
   if (layer && g_inelastic >= 0) layer->set_inelastic_self_contact(g_inelastic != 0);
   if (layer && g_sides >= 0) layer->set_sides_from_guard(g_sides != 0);
   if (layer && g_slides >= 0) layer->set_table_support_slides(g_slides != 0);
+  if (layer && g_table_load >= 0) layer->set_table_load_without_links(g_table_load != 0);
   if (layer && g_guard_friction >= 0) layer->set_guard_friction(g_guard_friction != 0);
   if (layer && g_stretch >= 0) layer->set_contact_stretch(g_stretch, g_stretch_tolerance);
 }
@@ -133,6 +138,8 @@ bool apply_key(Scene& scene, const std::string& kv, std::string& out, int& top, 
   else if (key == "stretch_tol") g_stretch_tolerance = v;
   else if (key == "res") scene.cloth.resolution = {int(v), int(v)};
   else if (key == "size") scene.cloth.size = {v, v};
+  else if (key == "table_mu") scene.table.friction = v;
+  else if (key == "table_load") g_table_load = int(v);
   else if (key == "tilt") scene.table.tilt_deg = v;
   else if (key == "lift_low") scene.crumple.lift_height[0] = v;
   else if (key == "settle_max") scene.sim.settle_max_time = v;
@@ -180,7 +187,7 @@ int pull_and_settle(int argc, char** argv) {
       const Vector3d& x = c.mesh.positions[at];
       centre /= mass;
       std::printf("  t %.3f kinetic %.3e J, m g z %.4e J, centre (%.4f %.4f %.4f); fastest node %4zu %.3f m/s at (%.3f %.3f %.3f); %.0f nodes on the table, mean speed %.4f m/s\n",
-                  now.time(), energy, 9.81 * height, centre.x(), centre.y(), centre.z(), at, fastest, x.x(), x.y(), x.z(), low, low > 0 ? low_speed / low : 0.0);
+                  now.time(), energy, kGravity * height, centre.x(), centre.y(), centre.z(), at, fastest, x.x(), x.y(), x.z(), low, low > 0 ? low_speed / low : 0.0);
     };
     execute_drag(*sim, scene.gripper, scene.cloth.thickness, grasp, scene.gripper.lift_height, 0.08 * away, trace);
     const SettleResult r = settle(*sim, scene.sim, trace);
@@ -401,9 +408,17 @@ int main(int argc, char** argv) {
     current = {};
     sim->step();
     trace.push_back(current);
+    if (g_trace > 0 && k % g_trace == 0) {
+      const ClothState now = sim->state();
+      double potential = 0;
+      for (size_t i = 0; i < now.size(); ++i) potential += now.masses[i] * kGravity * now.mesh.positions[i].z();
+      std::printf("trace t %.4f kinetic %.3e J m g z %.6e J max speed %.3f m/s\n", sim->time(), kinetic_energy(now),
+                  potential, sim->max_speed());
+    }
   }
   layer->set_stage_observer({});
   const ClothState final_state = sim->state();
+  if (!out.empty() && !make_crumple) save_state(out, final_state);
   const sim_detail::GuardStats& guard = layer->guard_stats();
 
   // Summary: per part, the mean over steps of the largest move and of the strain after it.

@@ -73,6 +73,7 @@ class BulletClothSimulator final : public ClothSimulator {
   Eigen::Vector3d held_displacement_ = Eigen::Vector3d::Zero();
   // scratch
   std::vector<Eigen::Vector3d> x_, x_start_, v_;
+  std::vector<Eigen::Vector3d> x_predicted_;  // before Bullet's link solve (ParticleView::x_predicted)
   std::vector<double> inverse_mass_;
   std::vector<char> exempt_;  // nodes released from self-collision this step
   std::unique_ptr<ImplicitBending> bending_;
@@ -208,6 +209,7 @@ void BulletClothSimulator::build_cloth(const Scene& scene, const ClothState& ini
 
   x_.resize(n);
   x_start_.resize(n);
+  x_predicted_.resize(n);
   v_ = initial.velocities;
   inverse_mass_.resize(n);
   for (size_t i = 0; i < n; ++i) inverse_mass_[i] = initial.masses[i] > 0 ? 1 / initial.masses[i] : 0;
@@ -255,7 +257,8 @@ void BulletClothSimulator::step() {
                        {links_, inverse_mass_, contact.table_to_world.col(2), contact.table_thickness, dt_},
                        time_ + dt_);
   mark_overstretched(x_, links_, kSelfCollisionReleaseStretch, exempt_);
-  contact_->apply({x_, x_start_, v_, inverse_mass_, &exempt_}, dt_, damping_factor_);
+  contact_->apply({x_, x_start_, v_, inverse_mass_, &exempt_, bullet_contact_ ? nullptr : &x_predicted_}, dt_,
+                  damping_factor_);
   for (int i : held_) x_[size_t(i)] = x_start_[size_t(i)] + held_displacement_;  // exactly where put
   for (int i = 0; i < n; ++i) {
     nodes[i].m_x = to_bt(x_[size_t(i)]);
@@ -300,6 +303,7 @@ void BulletClothSimulator::advance_soft_body() {
     node.m_v += dv;
     node.m_x += node.m_v * dt;
     node.m_f = btVector3(0, 0, 0);
+    x_predicted_[size_t(i)] = from_bt(node.m_x);
   }
   body.solveConstraints();  // no contacts to solve: only collision detection would make them
 }

@@ -155,10 +155,23 @@ bool ContactLayer::near_in_rest(int node, const std::array<int, 3>& face) const 
   return false;
 }
 
+// A node whose structural link is shorter than (1 − kSqueezedStrain) of its rest length at the
+// start of the step: the link's push on it this step is mostly that old strain undone, not a load
+// it carries (ContactParams::table_load_without_links).
+void ContactLayer::find_squeezed_nodes(const ParticleView& p) {
+  squeezed_.assign(p.x.size(), 0);
+  if (!params_.table_load_without_links || !p.x_predicted) return;
+  for (const Link& link : round_links_) {
+    const size_t a = size_t(link.a), b = size_t(link.b);
+    if ((p.x_start[a] - p.x_start[b]).norm() < (1 - kSqueezedStrain) * link.rest_length) squeezed_[a] = squeezed_[b] = 1;
+  }
+}
+
 void ContactLayer::apply(ParticleView p, double dt, double velocity_scale) {
   const size_t n = p.x.size();
   touched_.assign(n, 0);
   on_table_.assign(n, 0);
+  find_squeezed_nodes(p);
   if (observe_) observe_(ContactStage::solver, p.x);
   // The table first, so nodes lying on it can carry the layers above them: during the
   // self-collision passes they do not move into the table (the upper layer takes the normal
@@ -606,6 +619,19 @@ std::pair<int, double> entry_face(const Vector3d& x0, const Vector3d& x, const V
 
 }  // namespace
 
+// The normal impulse (per unit mass, m/s) that friction acts against: the step's, or on the top
+// face, for a node with a squeezed link (find_squeezed_nodes) and with
+// ContactParams::table_load_without_links, the part of it the motion before the backend's link
+// solve asks for (gravity, the fabric's forces, the gripper), never more.
+double ContactLayer::friction_load(const ParticleView& p, size_t i, const Vector3d& x_start, const Vector3d& normal,
+                                   double face, int axis, double sign, double normal_impulse, double dt) const {
+  if (!params_.table_load_without_links || !p.x_predicted || axis != 2 || sign < 0 || !squeezed_[i])
+    return normal_impulse;
+  const Vector3d predicted = params_.table_to_world.transpose() * (*p.x_predicted)[i];
+  const double predicted_impulse = std::max(-(predicted - x_start).dot(normal), face - predicted[axis]) / dt;
+  return std::clamp(predicted_impulse, 0.0, normal_impulse);
+}
+
 // The table is a box (top face z = 0 in the table frame) with exact Coulomb friction at the
 // velocity level on whichever face a node touches: the normal impulse (per unit mass)
 // j_n = max(−u_n, δ/dt) cancels the approach (u = Δx/dt, δ the penetration); the tangential
@@ -637,10 +663,11 @@ int ContactLayer::resolve_table_contact(ParticleView& p, double dt) {
     const Vector3d u = (x - x_start) / dt;
     const double penetration = sign * (face - x[axis]);
     const double normal_impulse = std::max(-u.dot(normal), penetration / dt);
+    const double load = friction_load(p, i, x_start, normal, face, axis, sign, normal_impulse, dt);
     Vector3d tangential = u - u.dot(normal) * normal;
     const double speed = tangential.norm();
-    if (speed <= mu * normal_impulse) tangential.setZero();
-    else tangential *= 1 - mu * normal_impulse / speed;
+    if (speed <= mu * load) tangential.setZero();
+    else tangential *= 1 - mu * load / speed;
     x = x_start + tangential * dt;
     x[axis] = face;
     p.x[i] = R * x;

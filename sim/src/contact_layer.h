@@ -60,6 +60,17 @@ struct ContactParams {
   /// (ContactLayer::resolve_self_collisions). false: the rule before, the node does not move at
   /// all and the table takes the correction's horizontal reaction with no friction limit.
   bool table_support_slides = true;
+  /// Friction on the table's top limits the slide of a node with a squeezed structural link
+  /// (shorter than 1 − kSqueezedStrain of its rest length at the start of the step) by μ × the
+  /// normal impulse of the motion the step predicted before the backend's link solve
+  /// (ParticleView::x_predicted), not of the motion after it. Away from the edges a link pushes
+  /// a node lying on the top into the table only in compression (its other end is above). The
+  /// push of a link near its length is the load it carries (a tent's flank carries its weight to
+  /// the foot), but that of a squeezed one is mostly its old strain undone in one step, whatever
+  /// force that takes: with it as load, friction pinned squeezed links (15-25 % at rest) and fed
+  /// a standing fold that rose and collapsed for seconds (docs/contact.md "Compressed links on
+  /// the table"). false: the load of the whole step for every node (the rule before session 19).
+  bool table_load_without_links = true;
   /// The stretch solve after the self-collision passes (ContactLayer::apply): while a structural
   /// link is strained by more than `contact_stretch_tolerance`, up to this many fast-projection
   /// solves with every node in contact sliding along its contacts; 0: off.
@@ -81,6 +92,11 @@ struct ParticleView {
   /// torn far beyond their rest length is being pulled through a tangle, and letting it pass
   /// is the lesser evil than tearing the cloth apart.
   const std::vector<char>* exempt = nullptr;
+  /// Positions before the backend's position solve of its links (x_start + dt v + dt² g, the
+  /// forces of the step included), or null. With them, the table's friction on a node lying on
+  /// the top takes its normal load from this motion, not from the links' correction
+  /// (ContactParams::table_load_without_links).
+  const std::vector<Eigen::Vector3d>* x_predicted = nullptr;
 };
 
 /// Link passes alternated with the table contact while the cloth is at the table's edge
@@ -153,6 +169,8 @@ class ContactLayer {
   void set_sides_from_guard(bool on) { params_.sides_from_guard = on; }
   /// Measurements: switches ContactParams::table_support_slides.
   void set_table_support_slides(bool on) { params_.table_support_slides = on; }
+  /// Measurements: switches ContactParams::table_load_without_links.
+  void set_table_load_without_links(bool on) { params_.table_load_without_links = on; }
   /// Measurements: switches ContactParams::guard_friction.
   void set_guard_friction(bool on) {
     params_.guard_friction = on;
@@ -224,6 +242,13 @@ class ContactLayer {
   /// Returns how many nodes touched the table at its edge: a side (or the bottom) of the
   /// box, or the top within two edge lengths of a side.
   int resolve_table_contact(ParticleView& p, double dt);
+  /// Marks squeezed_ (ContactParams::table_load_without_links).
+  void find_squeezed_nodes(const ParticleView& p);
+  /// A structural link this much shorter than its rest length at the start of a step is squeezed.
+  static constexpr double kSqueezedStrain = 0.02;
+  double friction_load(const ParticleView& p, size_t node, const Eigen::Vector3d& x_start,
+                       const Eigen::Vector3d& normal, double face, int axis, double sign, double normal_impulse,
+                       double dt) const;
   /// Keeps the structural and shear links (segments) at least the node radius outside the
   /// table box where they wrap its rim or a corner.
   void resolve_rim_contact(ParticleView& p);
@@ -259,6 +284,7 @@ class ContactLayer {
   ThreadScratch<std::vector<int>> seen_face_;  // per face: the last node whose query met it
   long query_loops_ = 0;
   std::vector<char> touched_, on_table_;
+  std::vector<char> squeezed_;  // per node: a structural link squeezed at the start of the step
   std::vector<double> load_;  // per node on the table: the passes' correction into the table (m)
   std::vector<Link> round_links_;  // structural: the edge rounds and the stretch solve
   std::vector<Link> rim_links_;    // structural and shear: kept out of the table at its rim

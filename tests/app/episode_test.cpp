@@ -43,12 +43,12 @@ class SmallClothEpisode : public ::testing::Test {
     std::filesystem::remove_all(*dir_);
     std::filesystem::create_directories(*dir_);
     write_text(*dir_ / "small.yaml", kSmallScene);
-    // Seed 9: a crumple that leaves the small cloth at about 14 % normalised flatness (seed 6
-    // did until the step became 1/480 s, seed 5 until the crossing guard changed the drops; the
-    // tests need a crumple).
+    // Seed 10: a crumple the geometry planner needs 4 pulls for (seed 9, one pull since the
+    // table's friction stopped pinning squeezed links in session 19; seed 6 until the step became
+    // 1/480 s, seed 5 until the crossing guard changed the drops; the tests need several pulls).
     // No ASSERT here: see SetUp.
     setup_failure_ = new std::string;
-    const auto crumpled = run_clothloop("crumple --scene " + scene() + " --drops 2 --seed 9 --out " + state());
+    const auto crumpled = run_clothloop("crumple --scene " + scene() + " --drops 2 --seed 10 --out " + state());
     if (crumpled.exit_code != 0) *setup_failure_ = "crumple failed:\n" + crumpled.output;
     const auto calibrated = run_clothloop("calibrate --scene " + scene() + " --drops 4");
     if (setup_failure_->empty() && calibrated.exit_code != 0) *setup_failure_ = "calibrate failed:\n" + calibrated.output;
@@ -155,10 +155,11 @@ TEST_F(SmallClothEpisode, EveryIterationIsLoggedWithTheSchemaOfDesign) {
 
 TEST(RunCommand, WritesEveryPromisedFileAndADecodableVideo) {
   const auto dir = scratch_dir();
-  // Seed 1 crumples this cloth into wrinkles that take more than one pull (a crumple can land
-  // flat or nearly: since the fabric's shear of session 10, seeds 2, 3, 4 and 7 leave at most one
-  // pull's work), so the run acts twice and its video holds more than the first frames.
-  write_text(dir / "small.yaml", "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0, seed: 1}\n"
+  // Seed 2 crumples this cloth into wrinkles that take more than one pull (a crumple can land
+  // flat or nearly: seed 1 did until the table's friction stopped pinning squeezed links in
+  // session 19; since then seeds 1, 4, 5 and 6 leave at most one pull's work), so the run acts
+  // twice and its video holds more than the first frames.
+  write_text(dir / "small.yaml", "cloth: {resolution: [16, 16], size: [0.3, 0.3]}\nsim: {settle_max_time: 1.0, seed: 2}\n"
                                  "crumple: {drops: 2, lift_height: [0.3, 0.4]}\nplanner: {max_iterations: 2}\n");
   const auto result = run_clothloop("run --scene " + (dir / "small.yaml").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(result.exit_code, 0) << result.output;
