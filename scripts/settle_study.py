@@ -16,10 +16,11 @@ def first(key, pred, tmin=0.1):
     if isinstance(pred, tuple) and pred[0] == 'old2':
         t = first(key, 'old'); return min(t if t else 9, pred[1])
     if pred == 'old':
-        dt = 1/240.
+        dt = steps[key][1][0] - steps[key][0][0]  # the study's step
+        every = round(0.1 / dt)  # the rule compares every settle_window (0.1 s)
         for t, v in steps[key]:
             m = round(t/dt) - 1
-            if m % 24 == 0 and m >= 24 and v[0] < 0.005: return t
+            if m % every == 0 and m >= every and v[0] < 0.005: return t
         return None
     for t, v in steps[key]:
         if t >= tmin - 1e-9 and pred(v): return t
