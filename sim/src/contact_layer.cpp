@@ -619,16 +619,14 @@ std::pair<int, double> entry_face(const Vector3d& x0, const Vector3d& x, const V
 
 }  // namespace
 
-// The normal impulse (per unit mass, m/s) that friction acts against: the step's, or on the top
-// face, for a node with a squeezed link (find_squeezed_nodes) and with
-// ContactParams::table_load_without_links, the part of it the motion before the backend's link
-// solve asks for (gravity, the fabric's forces, the gripper), never more.
-double ContactLayer::friction_load(const ParticleView& p, size_t i, const Vector3d& x_start, const Vector3d& normal,
-                                   double face, int axis, double sign, double normal_impulse, double dt) const {
-  if (!params_.table_load_without_links || !p.x_predicted || axis != 2 || sign < 0 || !squeezed_[i])
-    return normal_impulse;
+// The load (a normal impulse per unit mass, m/s) friction on the table's top acts against for a
+// node with a squeezed link (find_squeezed_nodes): the part of the step's normal impulse that
+// the motion before the backend's link solve asks for (gravity, the fabric's forces, the
+// gripper), never more. `top`: the top face's height in the table frame.
+double ContactLayer::squeezed_node_load(const ParticleView& p, size_t i, const Vector3d& x_start, double top,
+                                        double normal_impulse, double dt) const {
   const Vector3d predicted = params_.table_to_world.transpose() * (*p.x_predicted)[i];
-  const double predicted_impulse = std::max(-(predicted - x_start).dot(normal), face - predicted[axis]) / dt;
+  const double predicted_impulse = std::max(x_start.z() - predicted.z(), top - predicted.z()) / dt;
   return std::clamp(predicted_impulse, 0.0, normal_impulse);
 }
 
@@ -663,7 +661,8 @@ int ContactLayer::resolve_table_contact(ParticleView& p, double dt) {
     const Vector3d u = (x - x_start) / dt;
     const double penetration = sign * (face - x[axis]);
     const double normal_impulse = std::max(-u.dot(normal), penetration / dt);
-    const double load = friction_load(p, i, x_start, normal, face, axis, sign, normal_impulse, dt);
+    const bool squeezed_on_top = squeezed_[i] && axis == 2 && sign > 0;
+    const double load = squeezed_on_top ? squeezed_node_load(p, i, x_start, face, normal_impulse, dt) : normal_impulse;
     Vector3d tangential = u - u.dot(normal) * normal;
     const double speed = tangential.norm();
     if (speed <= mu * load) tangential.setZero();

@@ -246,9 +246,8 @@ class ContactLayer {
   void find_squeezed_nodes(const ParticleView& p);
   /// A structural link this much shorter than its rest length at the start of a step is squeezed.
   static constexpr double kSqueezedStrain = 0.02;
-  double friction_load(const ParticleView& p, size_t node, const Eigen::Vector3d& x_start,
-                       const Eigen::Vector3d& normal, double face, int axis, double sign, double normal_impulse,
-                       double dt) const;
+  double squeezed_node_load(const ParticleView& p, size_t node, const Eigen::Vector3d& x_start, double top,
+                            double normal_impulse, double dt) const;
   /// Keeps the structural and shear links (segments) at least the node radius outside the
   /// table box where they wrap its rim or a corner.
   void resolve_rim_contact(ParticleView& p);
@@ -284,7 +283,9 @@ class ContactLayer {
   ThreadScratch<std::vector<int>> seen_face_;  // per face: the last node whose query met it
   long query_loops_ = 0;
   std::vector<char> touched_, on_table_;
-  std::vector<char> squeezed_;  // per node: a structural link squeezed at the start of the step
+  // per node: a structural link squeezed at the start of the step (all 0 when the rule is off or
+  // the backend gives no prediction)
+  std::vector<char> squeezed_;
   std::vector<double> load_;  // per node on the table: the passes' correction into the table (m)
   std::vector<Link> round_links_;  // structural: the edge rounds and the stretch solve
   std::vector<Link> rim_links_;    // structural and shear: kept out of the table at its rim
