@@ -63,8 +63,8 @@ planner:
   force_min: 0.5            # N
   force_max: 3.0            # N
   score_for_max: 2000       # wrinkle score that earns force_max
-  pull_min: 0.02            # m, drag distance at force_min
-  pull_max: 0.12            # m, drag distance at force_max
+  pull_min: 0.04            # m, drag distance at force_min
+  pull_max: 0.24            # m, drag distance at force_max
   max_iterations: 40
   halt_global_flatness: null
   lookahead_candidates: 3   # method lookahead: top-K wrinkles tried

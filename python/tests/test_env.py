@@ -42,7 +42,7 @@ def test_reset_and_step_follow_the_gymnasium_contract(env):
 
     low, high = env.action_low, env.action_high
     assert low.shape == high.shape == (5,) and np.all(low < high)
-    assert high[4] == pytest.approx(0.12)  # planner.pull_max
+    assert high[4] == pytest.approx(0.24)  # planner.pull_max
     result = env.step(pull_towards_outside(info))
     assert len(result) == 5
     obs2, reward, terminated, truncated, info2 = result

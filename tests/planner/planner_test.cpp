@@ -103,24 +103,33 @@ void blank_rows_above(HeightMap& map, int v_end) {
   map.height_mm.rowRange(0, v_end).setTo(std::numeric_limits<float>::quiet_NaN());
 }
 
+/// The workspace tests' pulls: drags of 2–12 cm, whatever the defaults, so that a full pull is
+/// 0.12 m ≈ 63 px in the default camera and the synthetic margins below are sized to it.
+PlannerParams workspace_params() {
+  PlannerParams params;
+  params.pull_min = 0.02;
+  params.pull_max = 0.12;
+  return params;
+}
+
 TEST(Heuristic, PullLeavingTheWorkspaceIsReplacedByTheFartherBorder) {
   // The nearer border (v = 40) is 60 px above the wrinkle; a full pull from it (0.12 m ≈ 63 px
   // up) would end beyond the table, which the camera shows ending at v = 20.
   HeightMap map = rectangle_cloth(170, 470, 40, 300);
   blank_rows_above(map, 20);
   const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 100}, {350, 100}, 2000)};
-  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
+  const auto action = plan_heuristic(map, wrinkles, workspace_params(), PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
   EXPECT_NEAR(action->grasp_px.y(), 300, 1.0);      // the farther border
   EXPECT_NEAR(action->direction.y(), -1.0, 1e-6);  // pulled down the image, still away from the wrinkle
-  EXPECT_NEAR(action->distance, PlannerParams{}.pull_max, 1e-12);
+  EXPECT_NEAR(action->distance, workspace_params().pull_max, 1e-12);
   EXPECT_EQ(action->wrinkle_rank, 1);
 }
 
 TEST(Heuristic, WithTheWorkspaceAroundTheNearerBorderItsPullIsKept) {
   HeightMap map = rectangle_cloth(170, 470, 100, 300);  // 100 px of table above the cloth
   const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 160}, {350, 160}, 2000)};
-  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
+  const auto action = plan_heuristic(map, wrinkles, workspace_params(), PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
   EXPECT_NEAR(action->grasp_px.y(), 100, 1.0);
   EXPECT_NEAR(action->direction.y(), 1.0, 1e-6);
@@ -132,10 +141,10 @@ TEST(Heuristic, WhenNoPullFitsTheFurthestReachingOneIsShortened) {
   blank_rows_above(map, 30);
   map.height_mm.rowRange(451, 480).setTo(std::numeric_limits<float>::quiet_NaN());
   const std::vector<Wrinkle> wrinkles{straight_wrinkle({250, 200}, {350, 200}, 2000)};
-  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
+  const auto action = plan_heuristic(map, wrinkles, workspace_params(), PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
-  EXPECT_LT(action->distance, PlannerParams{}.pull_max);
-  EXPECT_GE(action->distance, PlannerParams{}.pull_min);
+  EXPECT_LT(action->distance, workspace_params().pull_max);
+  EXPECT_GE(action->distance, workspace_params().pull_min);
   // The end of the shortened pull stays inside the workspace.
   EXPECT_GE(action->pull_end_px.y(), 30.0);
   EXPECT_LE(action->pull_end_px.y(), 450.0);
@@ -151,15 +160,15 @@ TEST(Heuristic, APullThatWouldPushAnotherPartOfTheClothOutOfTheWorkspaceIsReplac
     for (int u = 400; u <= 470; ++u) map.mask(v, u) = 255, map.height_mm(v, u) = 1.0f;
   blank_rows_above(map, 20);
   const std::vector<Wrinkle> wrinkles{straight_wrinkle({200, 150}, {300, 150}, 2000)};
-  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
+  const auto action = plan_heuristic(map, wrinkles, workspace_params(), PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
   EXPECT_NEAR(action->grasp_px.y(), 300, 1.0);
   EXPECT_NEAR(action->direction.y(), -1.0, 1e-6);
-  EXPECT_NEAR(action->distance, PlannerParams{}.pull_max, 1e-12);
+  EXPECT_NEAR(action->distance, workspace_params().pull_max, 1e-12);
   // Without the tab the nearer border's pull fits (the test above can fail).
   HeightMap plain = rectangle_cloth(170, 470, 100, 300);
   blank_rows_above(plain, 20);
-  EXPECT_NEAR(plan_heuristic(plain, wrinkles, PlannerParams{}, PlannerMethod::geometry)->grasp_px.y(), 100, 1.0);
+  EXPECT_NEAR(plan_heuristic(plain, wrinkles, workspace_params(), PlannerMethod::geometry)->grasp_px.y(), 100, 1.0);
 }
 
 TEST(Heuristic, WhenNoWrinklesPullFitsTheClothIsDraggedBackTowardsTheMiddle) {
@@ -171,14 +180,14 @@ TEST(Heuristic, WhenNoWrinklesPullFitsTheClothIsDraggedBackTowardsTheMiddle) {
   blank_rows_above(map, 10);
   map.height_mm.rowRange(471, 480).setTo(std::numeric_limits<float>::quiet_NaN());
   const std::vector<Wrinkle> wrinkles{straight_wrinkle({60, 240}, {160, 240}, 2000)};
-  const auto action = plan_heuristic(map, wrinkles, PlannerParams{}, PlannerMethod::geometry);
+  const auto action = plan_heuristic(map, wrinkles, workspace_params(), PlannerMethod::geometry);
   ASSERT_TRUE(action.has_value());
   EXPECT_EQ(action->wrinkle_rank, 0);
   EXPECT_NEAR(action->grasp_px.x(), 200, 1.0);
   const Eigen::Vector2d toward =
       (pixel_to_world(map, {319.5, 239.5}, 0) - pixel_to_world(map, {110, 240}, 0)).head<2>().normalized();
   EXPECT_GT(action->direction.dot(toward), 0.999);
-  EXPECT_NEAR(action->distance, PlannerParams{}.pull_max, 1e-12);
+  EXPECT_NEAR(action->distance, workspace_params().pull_max, 1e-12);
 }
 
 TEST(Baselines, CornerPullsTheHighestBorderPointAwayFromTheCentroid) {

@@ -182,8 +182,8 @@ struct PlannerParams {
   /// wrinkle_strength_mm_px, perception/perceive.h) that earns force_max; lower strengths scale
   /// linearly from force_min (paper §3.4: the magnitude grows with the wrinkle).
   double score_for_max = 2000.0;
-  double pull_min = 0.02;                      ///< m: drag distance at force_min
-  double pull_max = 0.12;                      ///< m: drag distance at force_max
+  double pull_min = 0.04;                      ///< m: drag distance at force_min
+  double pull_max = 0.24;                      ///< m: drag distance at force_max
   int max_iterations = 40;
   std::optional<double> halt_global_flatness;  ///< % normalised global flatness; none = off
   // `method: lookahead` only (docs/flattening.md "Look-ahead"):
