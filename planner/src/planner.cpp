@@ -1,6 +1,7 @@
 #include "clothloop/planner/planner.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -190,14 +191,45 @@ double cloth_reachable_distance(const HeightMap& map, const std::vector<Eigen::V
 /// Pixels of the cloth border are this far apart (at most) in what cloth_reachable_distance checks.
 constexpr int kBorderStride = 4;
 
+/// How many of the cloth's border pixels run out of the workspace: beyond them, from the
+/// kCutProbeFrom-th to the kCutProbeTo-th pixel on, the camera sees nothing (the image ends, or
+/// there is no height: no table). The probe starts a few pixels out so that a band of depth
+/// dropouts along the cloth's edge (the Kinect noise model, docs/rendering.md) is not taken for
+/// the end of the table.
+int cut_border_pixels(const HeightMap& map, const std::vector<Eigen::Vector2i>& border) {
+  constexpr int kCutProbeFrom = 3, kCutProbeTo = 6;  // px
+  const cv::Mat1f& h = map.height_mm;
+  auto seen = [&](int u, int v) { return u >= 0 && v >= 0 && u < h.cols && v < h.rows && std::isfinite(h(v, u)); };
+  const std::array<Eigen::Vector2i, 4> outwards{Eigen::Vector2i(1, 0), Eigen::Vector2i(-1, 0), Eigen::Vector2i(0, 1),
+                                                Eigen::Vector2i(0, -1)};
+  int cut = 0;
+  for (const Eigen::Vector2i& p : border) {
+    for (const Eigen::Vector2i& d : outwards) {
+      if (on_cloth(map, (p + d).cast<double>())) continue;  // the cloth goes on that way
+      bool nothing_seen = true;
+      for (int k = kCutProbeFrom; k <= kCutProbeTo && nothing_seen; ++k) nothing_seen = !seen(p.x() + k * d.x(), p.y() + k * d.y());
+      if (nothing_seen) {
+        ++cut;
+        break;
+      }
+    }
+  }
+  return cut;
+}
+
+/// Border pixels running out of the workspace that make a cloth cut by it (about 2 cm of its
+/// border in the default camera; isolated pixels are noise).
+constexpr int kMinCutBorderPixels = 10;
+
 /// The pull that brings the cloth back towards the middle of the view when no wrinkle's pull
 /// fits: grasp the border where it is furthest towards the middle and drag the cloth after it
 /// (the cloth trails behind its grasp, so it is moved, not folded), by the cloth centroid's
 /// offset from the middle, within [pull_min, pull_max]. Nothing if the cloth is centred.
 /// `pixels`: the cloth's border pixels; `border`: the points of them cloth_reachable_distance checks.
+/// `min_offset_m`: nothing either if the centroid is nearer the middle than that (m).
 std::optional<Action> recentring_pull(const HeightMap& map, const PlannerParams& params, PlannerMethod method,
                                       const std::vector<Eigen::Vector2i>& pixels,
-                                      const std::vector<Eigen::Vector3d>& border) {
+                                      const std::vector<Eigen::Vector3d>& border, double min_offset_m = 0.0) {
   const Eigen::Vector2d centroid = mask_centroid(map);
   const Eigen::Vector2d middle(0.5 * (map.mask.cols - 1), 0.5 * (map.mask.rows - 1));
   const Eigen::Vector2d offset_px = middle - centroid;
@@ -208,6 +240,7 @@ std::optional<Action> recentring_pull(const HeightMap& map, const PlannerParams&
     return a.template cast<double>().dot(toward) < b.template cast<double>().dot(toward);
   });
   const double offset_m = (pixel_to_world(map, middle, 0.0) - pixel_to_world(map, centroid, 0.0)).norm();
+  if (offset_m < min_offset_m) return std::nullopt;
   PullSize size{params.force_max, std::clamp(offset_m, params.pull_min, params.pull_max), std::nullopt};
   Action a = make_action(map, method, leading->cast<double>(), toward, size);
   a.distance = cloth_reachable_distance(map, border, a.direction, a.distance, kWorkspaceMargin);
@@ -217,6 +250,17 @@ std::optional<Action> recentring_pull(const HeightMap& map, const PlannerParams&
   a.pull_end_px = map.camera.project(end).head<2>();
   a.wrinkle_rank = 0;
   return a;
+}
+
+/// No wrinkle left, but the cloth runs out of the workspace (out of the camera's view, off the
+/// table): the part the camera does not see is not known to be flat, so the cloth is dragged
+/// back towards the middle instead of halting. Only if that moves it by at least pull_min: a
+/// cloth wider than the view and centred in it is not pulled to and fro.
+std::optional<Action> recentring_before_halting(const HeightMap& map, const PlannerParams& params,
+                                                PlannerMethod method) {
+  const std::vector<Eigen::Vector2i> border_px = border_pixels(map);
+  if (cut_border_pixels(map, border_px) < kMinCutBorderPixels) return std::nullopt;
+  return recentring_pull(map, params, method, border_px, border_points(map, border_px, kBorderStride), params.pull_min);
 }
 
 }  // namespace
@@ -268,10 +312,11 @@ Eigen::Vector3d pixel_to_world(const HeightMap& map, const Eigen::Vector2d& px, 
 // that would take its end or any part of the cloth out of the workspace (off the table, out
 // of the camera's view) is replaced by the same wrinkle's farther intersection, then by the
 // next wrinkles' pulls; if none fits whole, the one reaching furthest is shortened to fit; if
-// none reaches pull_min, the cloth is dragged back towards the middle (recentring_pull).
+// none reaches pull_min, the cloth is dragged back towards the middle (recentring_pull). With no
+// wrinkle: nothing, unless the cloth runs out of the workspace (recentring_before_halting).
 std::optional<Action> plan_heuristic(const HeightMap& map, const std::vector<Wrinkle>& wrinkles,
                                      const PlannerParams& params, PlannerMethod method) {
-  if (wrinkles.empty()) return std::nullopt;
+  if (wrinkles.empty()) return recentring_before_halting(map, params, method);
   std::vector<size_t> by_score(wrinkles.size());
   for (size_t k = 0; k < by_score.size(); ++k) by_score[k] = k;
   std::stable_sort(by_score.begin(), by_score.end(),

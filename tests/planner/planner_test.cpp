@@ -98,6 +98,55 @@ TEST(Heuristic, NoWrinkleMeansNoAction) {
   EXPECT_FALSE(plan_heuristic(rectangle_cloth(170, 470, 90, 390), {}, PlannerParams{}, PlannerMethod::geometry));
 }
 
+/// The pull planned for `map`'s cloth with no wrinkle drags it back: from its centroid (px)
+/// towards the middle of the view.
+void expect_recentred_towards_middle(const HeightMap& map, const Eigen::Vector2d& centroid_px) {
+  const auto action = plan_heuristic(map, {}, PlannerParams{}, PlannerMethod::geometry);
+  ASSERT_TRUE(action.has_value());
+  EXPECT_EQ(action->wrinkle_rank, 0);
+  EXPECT_GE(action->distance, PlannerParams{}.pull_min);
+  EXPECT_LE(action->distance, PlannerParams{}.pull_max);
+  const Eigen::Vector2d toward =
+      (pixel_to_world(map, {319.5, 239.5}, 0) - pixel_to_world(map, centroid_px, 0)).head<2>().normalized();
+  EXPECT_GT(action->direction.dot(toward), 0.999);
+  EXPECT_TRUE(map.mask(int(action->grasp_px.y()), int(action->grasp_px.x())));  // grasped on the cloth
+}
+
+TEST(Heuristic, WithNoWrinkleAClothRunningOutOfTheViewIsDraggedBackInsteadOfHalting) {
+  // Flat, but cut by the image's top edge: the part beyond it is unseen, so not known flat.
+  expect_recentred_towards_middle(rectangle_cloth(170, 470, 0, 200), {320, 100});
+}
+
+TEST(Heuristic, WithNoWrinkleAClothRunningOffTheSeenTableIsDraggedBack) {
+  // The table (and so the depth) ends at u = 560, where the cloth does too.
+  HeightMap map = rectangle_cloth(300, 560, 100, 380);
+  map.height_mm.colRange(561, 640).setTo(std::numeric_limits<float>::quiet_NaN());
+  expect_recentred_towards_middle(map, {430, 240});
+}
+
+TEST(Heuristic, DropoutsAlongTheClothsEdgeAreNotTheEndOfTheTable) {
+  // A band of 2 px without depth all round the cloth (the Kinect model drops out pixels at depth
+  // edges) with the table seen beyond it: no wrinkle, nothing to do.
+  HeightMap map = rectangle_cloth(170, 470, 90, 390);
+  for (int v = 88; v <= 392; ++v)
+    for (int u = 168; u <= 472; ++u)
+      if (!map.mask(v, u)) map.height_mm(v, u) = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE(plan_heuristic(map, {}, PlannerParams{}, PlannerMethod::geometry));
+}
+
+TEST(Heuristic, AClothWiderThanTheViewAndCentredInItIsNotPulledToAndFro) {
+  // Cut on both sides, its centroid 5 px (about 1 cm) from the middle: less than pull_min.
+  EXPECT_FALSE(plan_heuristic(rectangle_cloth(0, 639, 70, 420), {}, PlannerParams{}, PlannerMethod::geometry));
+}
+
+TEST(Heuristic, AFewPixelsAtTheImageEdgeDoNotMakeAPull) {
+  // A corner of the cloth touches the image's top edge along 5 px only.
+  HeightMap map = rectangle_cloth(170, 470, 20, 300);
+  for (int v = 0; v < 20; ++v)
+    for (int u = 300; u < 305; ++u) map.mask(v, u) = 255, map.height_mm(v, u) = 1.0f;
+  EXPECT_FALSE(plan_heuristic(map, {}, PlannerParams{}, PlannerMethod::geometry));
+}
+
 /// `map` with no data (NaN height: neither table nor cloth) in image rows v < v_end.
 void blank_rows_above(HeightMap& map, int v_end) {
   map.height_mm.rowRange(0, v_end).setTo(std::numeric_limits<float>::quiet_NaN());

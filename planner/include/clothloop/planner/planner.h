@@ -63,7 +63,9 @@ inline constexpr double kMaxSlackLift = 0.10;
 /// along the bisector away from the wrinkle. The pull's size follows params.pull_sizing:
 /// `strength` (the paper's) or `slack` (distance = wrinkle_slack, clamped to [pull_min,
 /// pull_max], force in proportion, lift = height + kSlackLiftClearance). Nothing when there is
-/// no wrinkle.
+/// no wrinkle, unless the cloth runs out of the workspace (the image ends or the table does
+/// beside at least 10 of its border pixels): then the pull that drags it back towards the middle,
+/// if that is at least pull_min away (`wrinkle_rank` 0).
 std::optional<Action> plan_heuristic(const HeightMap& map, const std::vector<Wrinkle>& wrinkles,
                                      const PlannerParams& params, PlannerMethod method);
 
