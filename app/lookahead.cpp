@@ -86,6 +86,17 @@ std::vector<LookaheadCandidate> lookahead_candidates(const Scene& scene, const P
       candidates.push_back(c);
     }
   }
+  // No wrinkle: the heuristic's pull without one, if any (the recentring of a cloth that runs
+  // out of the workspace, docs/flattening.md), is the one candidate, as the geometry planner's.
+  if (wrinkles.empty()) {
+    if (std::optional<Action> back = plan_heuristic(perception.height_map, {}, params, PlannerMethod::geometry)) {
+      LookaheadCandidate c;
+      c.action = *back;
+      c.action.method = PlannerMethod::lookahead;
+      c.distance_factor = 1.0;
+      candidates.push_back(c);
+    }
+  }
   return candidates;
 }
 

@@ -25,7 +25,8 @@ namespace clothloop::app {
 /// wrinkle alone (a wrinkle whose pull repeats an earlier one's, as two pieces of one ridge
 /// do, is skipped for the next), at each factor of planner.lookahead_distances (its drag distance times the
 /// factor; in force mode its force, within [force_min, force_max]). In that
-/// order; predictions unset. Empty when there is no wrinkle.
+/// order; predictions unset. With no wrinkle, only the pull plan_heuristic makes without one
+/// (the recentring of a cloth running out of the workspace), or none.
 std::vector<LookaheadCandidate> lookahead_candidates(const Scene& scene, const Perception& perception);
 
 /// The index of the best candidate with a prediction: the highest global flatness (normalised

@@ -232,6 +232,36 @@ TEST(Lookahead, EpisodeExecutesWhatItPredictedAndLogsItsCandidates) {
   EXPECT_FALSE(log[1].lookahead);  // the halting record tried nothing
 }
 
+/// A flat 1 mm cloth over pixels [u0, u1] × [v0, v1] of the default camera, no wrinkle found.
+Perception flat_cloth_seen(int u0, int u1, int v0, int v1) {
+  Perception p;
+  HeightMap& map = p.height_map;
+  map.camera = Camera::looking_down(1.0);
+  map.table.normal = {0, 0, -1};
+  map.table.offset = -1.0;
+  map.mm_per_px = 1000.0 / 525.0;
+  map.height_mm = cv::Mat1f(480, 640, 0.0f);
+  map.mask = cv::Mat1b(480, 640, uchar(0));
+  map.height_mm(cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1)).setTo(1.0f);
+  map.mask(cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1)).setTo(255);
+  return p;
+}
+
+TEST(Lookahead, WithNoWrinkleItTriesOnlyTheRecentringOfAClothOutOfView) {
+  const Scene scene = default_scene();
+  EXPECT_TRUE(app::lookahead_candidates(scene, flat_cloth_seen(170, 470, 90, 390)).empty());  // halts
+  // Cut by the image's top edge: the geometry planner's recentring pull is the one candidate.
+  const Perception cut = flat_cloth_seen(170, 470, 0, 200);
+  const auto candidates = app::lookahead_candidates(scene, cut);
+  ASSERT_EQ(candidates.size(), 1u);
+  const Action planned = *plan_heuristic(cut.height_map, {}, scene.planner, PlannerMethod::geometry);
+  EXPECT_EQ(candidates[0].action.method, PlannerMethod::lookahead);
+  EXPECT_EQ(candidates[0].action.wrinkle_rank, 0);
+  EXPECT_EQ(candidates[0].action.grasp_xy, planned.grasp_xy);
+  EXPECT_EQ(candidates[0].action.direction, planned.direction);
+  EXPECT_EQ(candidates[0].action.distance, planned.distance);
+}
+
 TEST(Lookahead, SceneKeysAreValidatedNamingTheKey) {
   const Scene defaults = default_scene();
   EXPECT_EQ(defaults.planner.lookahead_candidates, 3);
